@@ -18,8 +18,16 @@ add_library(rotorbench_core
   src/sim.cpp
   src/validation.cpp
   src/realtime.cpp
+  src/table_csv.cpp
+  src/identify.cpp
 )
+# Identification tools (issue 5): one source per tool, added as they are written.
+foreach(s ident_inertia ident_stand ident_step ident_prop)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/${s}.cpp)
+    target_sources(rotorbench_core PRIVATE src/${s}.cpp)
+  endif()
+endforeach()
 target_include_directories(rotorbench_core PUBLIC include PRIVATE src)
-target_link_libraries(rotorbench_core PUBLIC Eigen3::Eigen PRIVATE tomlplusplus::tomlplusplus)
+target_link_libraries(rotorbench_core PUBLIC Eigen3::Eigen PRIVATE tomlplusplus::tomlplusplus Ceres::ceres)
 target_compile_definitions(rotorbench_core PRIVATE
   ROTORBENCH_SOURCE_PRESETS="${PROJECT_SOURCE_DIR}/presets")

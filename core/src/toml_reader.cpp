@@ -9,20 +9,25 @@ namespace rb::detail {
 
 long lineOf(const toml::node& n) { return static_cast<long>(n.source().begin.line); }
 
+std::string fileOf(const toml::node& n, const std::string& fallback) {
+  return n.source().path && !n.source().path->empty() ? *n.source().path : fallback;
+}
+
 void TableReader::fail(const std::string& key, const std::string& what) const {
   const toml::node* n = t_.get(key);
-  throw InputError(file_, n ? lineOf(*n) : lineOf(t_), keyPath(key), what);
+  const toml::node& at = n ? *n : static_cast<const toml::node&>(t_);
+  throw InputError(fileOf(at, file_), lineOf(at), keyPath(key), what);
 }
 
 void TableReader::failAt(const toml::node& n, const std::string& key, const std::string& what) const {
-  throw InputError(file_, lineOf(n), keyPath(key), what);
+  throw InputError(fileOf(n, file_), lineOf(n), keyPath(key), what);
 }
 
 const toml::node& TableReader::node(const std::string& key, bool required, bool* present) {
   used_.insert(key);
   const toml::node* n = t_.get(key);
   *present = n != nullptr;
-  if (!n && required) throw InputError(file_, lineOf(t_), keyPath(key), "missing (required)");
+  if (!n && required) throw InputError(fileOf(t_, file_), lineOf(t_), keyPath(key), "missing (required)");
   return n ? *n : static_cast<const toml::node&>(t_);
 }
 
@@ -36,8 +41,8 @@ std::vector<double> TableReader::quantityValues(const std::string& key, Dim d, b
                         "\", source = \"...\" } (every number needs a unit and a source)");
   for (const auto& [k, v] : *q) {
     const std::string ks(k.str());
-    if (ks != "value" && ks != "unit" && ks != "source")
-      failAt(v, key, "unknown field '" + ks + "' (expected value, unit, source)");
+    if (ks != "value" && ks != "unit" && ks != "source" && ks != "uncertainty")
+      failAt(v, key, "unknown field '" + ks + "' (expected value, unit, source, uncertainty)");
   }
   const toml::node* unit = q->get("unit");
   if (!unit || !unit->is_string()) failAt(nd, key, std::string("missing unit (expected ") + acceptedUnits(d) + ")");
@@ -68,6 +73,24 @@ std::vector<double> TableReader::quantityValues(const std::string& key, Dim d, b
   for (double& x : out) {
     if (!std::isfinite(x)) failAt(*val, key, "value is not finite (NaN or Inf)");
     x *= f;
+  }
+  // The uncertainty (one standard deviation, written by `rotorbench identify`) is checked like
+  // the value so that a fragment with a broken one is refused, but the model does not use it.
+  if (const toml::node* unc = q->get("uncertainty")) {
+    const toml::array* ua = unc->as_array();
+    const std::size_t count = ua ? ua->size() : 1;
+    if (count != out.size())
+      failAt(*unc, key, "uncertainty has " + std::to_string(count) + " numbers, value has " +
+                            std::to_string(out.size()));
+    const auto check = [&](const toml::node& x) {
+      const double u = num(x);
+      if (!std::isfinite(u) || u < 0.0) failAt(x, key, "uncertainty is not a finite number >= 0");
+    };
+    if (ua) {
+      for (const toml::node& x : *ua) check(x);
+    } else {
+      check(*unc);
+    }
   }
   return out;
 }
@@ -138,7 +161,7 @@ const toml::array* TableReader::array(const std::string& key, bool required) {
 void TableReader::finish() const {
   for (const auto& [k, v] : t_) {
     const std::string ks(k.str());
-    if (!used_.count(ks)) throw InputError(file_, lineOf(v), keyPath(ks), "unknown key");
+    if (!used_.count(ks)) throw InputError(fileOf(v, file_), lineOf(v), keyPath(ks), "unknown key");
   }
 }
 
@@ -180,6 +203,20 @@ toml::array parseArrayLiteral(const std::string& s, const std::string& file, con
   return a;
 }
 }  // namespace
+
+void mergeFragment(toml::table* root, toml::table&& fragment) {
+  for (auto&& [k, v] : fragment) {
+    toml::node* mine = root->get(k);
+    toml::table* ft = v.as_table();
+    // A section (no "value" key) merges key by key; a quantity, an array or a scalar replaces.
+    // Nodes are moved, not copied: toml++ copies drop the source region (file and line).
+    if (mine && mine->is_table() && ft && !ft->contains("value")) {
+      mergeFragment(mine->as_table(), std::move(*ft));
+    } else {
+      root->insert_or_assign(k, std::move(v));
+    }
+  }
+}
 
 void applyOverride(toml::table* root, const std::string& assign, const std::string& file) {
   const std::size_t eq = assign.find('=');

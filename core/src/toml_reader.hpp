@@ -15,6 +15,8 @@
 namespace rb::detail {
 
 long lineOf(const toml::node& n);
+/// The file a node was parsed from (fragments merged into a preset keep theirs), else fallback.
+std::string fileOf(const toml::node& n, const std::string& fallback);
 
 class TableReader {
  public:
@@ -58,6 +60,10 @@ class TableReader {
 toml::table parseTomlFile(const std::string& path);
 /// Parse TOML text (for tests and --set); `name` is used as the file in errors.
 toml::table parseTomlString(const std::string& text, const std::string& name);
+
+/// Merge a preset fragment (`rotorbench identify` output) into a parsed preset: sections merge
+/// key by key, and a quantity in the fragment replaces the preset's. Nodes keep their source file.
+void mergeFragment(toml::table* root, toml::table&& fragment);
 
 /// Apply "dotted.key=value" overrides to a parsed preset. A quantity's value is replaced and its
 /// unit kept; "value unit" replaces both. Unknown keys are errors.

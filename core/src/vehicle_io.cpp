@@ -217,16 +217,19 @@ Vehicle readVehicle(const toml::table& root, const std::string& file) {
     const std::size_t colon = err.find(": ");
     const std::string key = err.substr(0, colon);
     const toml::node* n = nodeAt(root, key);
-    throw InputError(file, n ? detail::lineOf(*n) : 0, key, err.substr(colon + 2));
+    throw InputError(n ? detail::fileOf(*n, file) : file, n ? detail::lineOf(*n) : 0, key,
+                     err.substr(colon + 2));
   }
   return v;
 }
 
 }  // namespace
 
-Vehicle loadVehicle(const std::string& s, const std::vector<std::string>& overrides) {
+Vehicle loadVehicle(const std::string& s, const std::vector<std::string>& overrides,
+                    const std::vector<std::string>& fragments) {
   const std::string path = resolvePreset(s, "vehicles");
   toml::table root = detail::parseTomlFile(path);
+  for (const std::string& f : fragments) detail::mergeFragment(&root, detail::parseTomlFile(f));
   for (const std::string& o : overrides) detail::applyOverride(&root, o, path);
   return readVehicle(root, path);
 }

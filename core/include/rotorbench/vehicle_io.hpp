@@ -16,8 +16,11 @@ std::string resolvePreset(const std::string& name_or_path, const std::string& ki
 /// All preset names of a kind ("vehicles", "maneuvers"), sorted.
 std::vector<std::string> listPresets(const std::string& kind);
 
-/// Load a vehicle; `overrides` are "dotted.key=value" strings (see --set).
-Vehicle loadVehicle(const std::string& name_or_path, const std::vector<std::string>& overrides = {});
+/// Load a vehicle. `fragments` are TOML files merged over it in order (the output of
+/// `rotorbench identify`: a quantity there replaces the preset's; errors name the fragment's
+/// file and line); `overrides` are "dotted.key=value" strings (see --set), applied last.
+Vehicle loadVehicle(const std::string& name_or_path, const std::vector<std::string>& overrides = {},
+                    const std::vector<std::string>& fragments = {});
 Vehicle loadVehicleFromString(const std::string& toml_text, const std::string& name);
 
 }  // namespace rb
