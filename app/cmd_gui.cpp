@@ -21,6 +21,10 @@ void addGuiCommand(CLI::App& app, Options* o) {
   o->gui->add_option("--prefill", o->prefill, "simulate this long before the first frame [s] (full plots)");
   o->gui->add_option("--overlay", o->overlay, "Log CSV v1 to overlay on the plots");
   o->gui->add_flag("--replay", o->replay, "replay the overlay's inputs through the model");
+  o->gui->add_option("--fragment", o->fragments, "merge a preset fragment over the vehicle (repeatable)");
+  o->gui->add_option("--identify", o->identify,
+                     "open the Identify panel and run TOOL (bifilar, inertia, thrust, throttle, step, prop), "
+                     "optionally on FILE: TOOL or TOOL=FILE");
   o->gui->add_option("--window", o->window_size, "window size WxH in pixels")->capture_default_str();
   o->gui->add_flag("--frame-stats", o->frame_stats, "print median and 95th-percentile frame time at exit");
   o->gui->add_flag("--no-persist", o->no_persist, "neither read nor write the saved layout and settings");
@@ -59,6 +63,8 @@ int cmdGui(const Options& o) {
   }
   a.overlay = o.overlay;
   a.replay = o.replay;
+  a.fragments = o.fragments;
+  a.identify = o.identify;
   if (o.replay && o.overlay.empty()) {
     std::fprintf(stderr, "error: --replay needs --overlay FILE\n");
     return 2;

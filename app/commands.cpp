@@ -23,10 +23,12 @@ void addModelOptions(CLI::App* c, Options* o) {
   c->add_option("--vehicle", o->vehicle, "vehicle preset name or TOML file")->capture_default_str();
   c->add_option("--effect", o->effects, "switch an effect: NAME=on|off (repeatable)");
   c->add_option("--set", o->sets, "override a preset value: key=value or key=\"value unit\" (repeatable)");
+  c->add_option("--fragment", o->fragments,
+                "merge a preset fragment over the vehicle (`rotorbench identify` output; repeatable)");
 }
 
 rb::Vehicle loadWithEffects(const std::string& name, const Options& o) {
-  rb::Vehicle v = rb::loadVehicle(name, o.sets);
+  rb::Vehicle v = rb::loadVehicle(name, o.sets, o.fragments);
   for (const std::string& e : o.effects) {
     const std::size_t eq = e.find('=');
     const std::string n = e.substr(0, eq);
@@ -182,7 +184,7 @@ int cmdBatch(const Options& o) {
     for (const std::string& m : ms)
       for (const std::string& s : sweep_sets) jobs.push_back({v, m, s});
   // Validate every preset before starting threads, so a typo fails fast with its file and line.
-  for (const std::string& v : vs) rb::loadVehicle(v, o.sets);
+  for (const std::string& v : vs) rb::loadVehicle(v, o.sets, o.fragments);
   for (const std::string& m : ms) rb::loadManeuver(m);
   if (!o.out_dir.empty()) std::filesystem::create_directories(o.out_dir);
   std::vector<std::string> lines(jobs.size());
@@ -299,6 +301,7 @@ void addCommands(CLI::App& app, Options* o) {
   o->list = app.add_subcommand("list", "list the vehicle and maneuver presets");
   o->demo = app.add_subcommand("demo", "headless demo: thesis hover and climb validation, a roll doublet");
   o->demo->add_option("--out", o->out, "also write the doublet's log here");
+  addIdentifyCommand(app);
 }
 
 int dispatch(CLI::App&, const Options& o) {
@@ -307,6 +310,7 @@ int dispatch(CLI::App&, const Options& o) {
   if (o.batch->parsed()) return cmdBatch(o);
   if (o.list->parsed()) return cmdList();
   if (o.demo->parsed()) return cmdDemo(o);
+  if (identifyParsed()) return cmdIdentify();
   return cmdGui(o);  // no subcommand: the workbench
 }
 

@@ -16,6 +16,7 @@ struct Options {
   double log_rate = 1000.0;
   std::vector<std::string> effects;  // NAME=on|off
   std::vector<std::string> sets;     // key=value
+  std::vector<std::string> fragments;  // preset fragments merged over the vehicle
   double climb_rate = 0.0;
   double altitude = 10.0;
   // batch
@@ -42,10 +43,15 @@ struct Options {
   std::string overlay;
   bool replay = false;
   std::string window_size = "1600x1000";
+  std::string identify;  // TOOL or TOOL=FILE
 };
 
 void addCommands(CLI::App& app, Options* o);
 int dispatch(CLI::App& app, const Options& o);
+/// `rotorbench identify TOOL` (cmd_identify.cpp).
+void addIdentifyCommand(CLI::App& app);
+bool identifyParsed();
+int cmdIdentify();
 /// The GUI subcommand (cmd_gui.cpp; absent when built without the GUI).
 void addGuiCommand(CLI::App& app, Options* o);
 int cmdGui(const Options& o);

@@ -7,7 +7,7 @@ set(ROTORBENCH_TESTS
   test_conventions test_effects test_motor test_model test_integrators test_control test_trim
   test_metrics test_sim test_presets test_vehicle_io test_maneuver test_log_csv test_allocation
   test_cli test_realtime test_table_csv test_identify test_ident_inertia test_ident_stand
-  test_ident_step test_ident_prop)
+  test_ident_step test_ident_prop test_log_import)
 foreach(t IN LISTS ROTORBENCH_TESTS)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${t}.cpp)
     add_executable(${t} ${t}.cpp)
@@ -48,6 +48,9 @@ if(TARGET rotorbench_ui)
     add_test(NAME Gui.ScreenshotRollDoublet
       COMMAND sh -c "'${XVFB_RUN}' -a -s '-screen 0 1600x1000x24' '$<TARGET_FILE:rotorbench>' gui --maneuver roll_doublet --frames 120 --screenshot '${CMAKE_CURRENT_BINARY_DIR}/gui_roll_doublet.png' && '$<TARGET_FILE:gui_screenshot_check>' '${CMAKE_CURRENT_BINARY_DIR}/gui_roll_doublet.png'")
     set_tests_properties(Gui.ScreenshotRollDoublet PROPERTIES TIMEOUT 300)
+    add_test(NAME Gui.ScreenshotIdentify
+      COMMAND sh -c "'${XVFB_RUN}' -a -s '-screen 0 1600x1000x24' '$<TARGET_FILE:rotorbench>' gui --identify thrust --frames 20 --screenshot '${CMAKE_CURRENT_BINARY_DIR}/gui_identify.png' && '$<TARGET_FILE:gui_screenshot_check>' '${CMAKE_CURRENT_BINARY_DIR}/gui_identify.png' --identify")
+    set_tests_properties(Gui.ScreenshotIdentify PROPERTIES TIMEOUT 300)
     if(TARGET test_gui_scripted)
       add_test(NAME Gui.Scripted COMMAND ${XVFB_RUN} -a -s "-screen 0 1600x1000x24" $<TARGET_FILE:test_gui_scripted>)
       set_tests_properties(Gui.Scripted PROPERTIES TIMEOUT 300)

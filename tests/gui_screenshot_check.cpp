@@ -1,6 +1,7 @@
 // Checks a workbench screenshot (rotorbench gui --frames N --screenshot X.png) against its
 // layout sidecar X.png.layout: the image is not blank, every panel is drawn, and the roll-rate
-// trace visibly moves during the doublet. Exit 0 if all hold; prints what failed otherwise.
+// trace visibly moves during the doublet; with --identify instead, the Identify panel shows its
+// data points (blue) and fitted curve (orange). Exit 0 if all hold; prints what failed otherwise.
 #include <stb/stb_image.h>
 
 #include <cmath>
@@ -17,8 +18,9 @@ struct Rect {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 2) {
-    std::fprintf(stderr, "usage: gui_screenshot_check SHOT.png\n");
+  const bool identify = argc == 3 && std::string(argv[2]) == "--identify";
+  if (argc != 2 && !identify) {
+    std::fprintf(stderr, "usage: gui_screenshot_check SHOT.png [--identify]\n");
     return 2;
   }
   const std::string png = argv[1];
@@ -81,11 +83,42 @@ int main(int argc, char** argv) {
       ++failures;
     }
   }
+  // 3a. Identify: data points (90,170,255) and the fit (255,150,60) are drawn in its panel, and
+  //     the points spread over a visible height.
+  const auto colourSpan = [&](const Rect& r, int cr, int cg, int cb, int* hits) {
+    int ymin = h, ymax = -1;
+    *hits = 0;
+    for (int y = static_cast<int>(r.y0); y < static_cast<int>(r.y1) && y < h; ++y)
+      for (int x = static_cast<int>(r.x0); x < static_cast<int>(r.x1) && x < w; ++x) {
+        const unsigned char* p = at(x, y);
+        if (std::abs(p[0] - cr) < 30 && std::abs(p[1] - cg) < 30 && std::abs(p[2] - cb) < 30) {
+          ymin = std::min(ymin, y);
+          ymax = std::max(ymax, y);
+          ++*hits;
+        }
+      }
+    return ymax - ymin;
+  };
+  if (identify) {
+    if (!rects.count("Identify")) {
+      std::printf("FAIL no Identify panel in the layout\n");
+      ++failures;
+    } else {
+      int data = 0, fit = 0;
+      const int span = colourSpan(rects["Identify"], 90, 170, 255, &data);
+      colourSpan(rects["Identify"], 255, 150, 60, &fit);
+      std::printf("identify: %d data pixels over %d px of height, %d fit pixels\n", data, span, fit);
+      if (data < 100 || span < 60 || fit < 50) {
+        std::printf("FAIL identify plot does not show data and fit\n");
+        ++failures;
+      }
+    }
+  }
   // 3. The roll-rate trace (p, drawn in red 240,90,80) spans a visible height in the rates pane.
-  if (!rects.count("plot:rates")) {
+  if (!identify && !rects.count("plot:rates")) {
     std::printf("FAIL no rates plot in the layout\n");
     ++failures;
-  } else {
+  } else if (!identify) {
     const Rect& r = rects["plot:rates"];
     int ymin = h, ymax = -1, hits = 0;
     // Skip the legend row at the top of the pane.

@@ -249,3 +249,35 @@ TEST_F(Cli, BatchUnknownManeuverFailsFast) {
   const Result r = expectOneLineError("batch --vehicles enroute_qc730 --maneuvers hover,nosuch");
   EXPECT_EQ(r.err.rfind("error: nosuch: no such maneuver preset (have: ", 0), 0u) << r.err;
 }
+
+TEST_F(Cli, IdentifyWritesAFragmentThatTheOtherCommandsLoad) {
+  const std::string frag = path("inertia.toml");
+  const Result r = run(std::string("identify bifilar '") + ROTORBENCH_TEST_DIR + "/../presets/rigs/thesis_bifilar.toml' --out '" +
+                       frag + "' --check-vehicle enroute_qc730");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(contains(r.out, "Ixx           0.0730694 +- 0.00087 kg m^2")) << r.out;  // thesis Table 3.1: 0.073
+  EXPECT_TRUE(contains(r.out, "loads with the fragment; replaced: body.inertia")) << r.out;
+  const std::string text = slurp(frag);
+  EXPECT_TRUE(contains(text, "[body]\ninertia = { value = [0.0730693771, 0.0931022292, 0.154056747], unit = \"kg m^2\", "
+                             "uncertainty = [0.000866, 0.00109, 0.00206]")) << text;
+  const Result t = run("trim --vehicle enroute_qc730 --fragment '" + frag + "'");
+  EXPECT_EQ(t.code, 0) << t.err;
+  const Result h = run("run --vehicle enroute_qc730 --maneuver roll_doublet --fragment '" + frag + "' --out '" +
+                       path("roll.csv") + "'");
+  EXPECT_EQ(h.code, 0) << h.err;
+}
+
+TEST_F(Cli, IdentifyRefusesBadDataWithOneLineAndKeepsTheOldFragment) {
+  const std::string frag = path("kept.toml");
+  std::ofstream(frag) << "# an earlier fragment\n";
+  const std::string stand = path("stand.csv");
+  std::ofstream(stand) << "pwm,rpm1\n0,0\n100,2000\n";
+  const Result r = expectOneLineError("identify thrust '" + stand + "' --out '" + frag + "'");
+  EXPECT_TRUE(contains(r.err, stand + ":1:")) << r.err;  // the header line: no thrust column
+  EXPECT_EQ(slurp(frag), "# an earlier fragment\n");
+  expectOneLineError("identify step --t0-s 25.455 --t63-s 25.385");
+  const Result p = expectOneLineError(std::string("identify prop --db '") + ROTORBENCH_SHARED_DATA +
+                                      "/uiuc_propdb' --name 'no such prop 99x99'");
+  EXPECT_TRUE(contains(p.err, "no such prop")) << p.err;
+  expectOneLineError("run --vehicle f450 --fragment '" + path("missing.toml") + "'");
+}

@@ -143,6 +143,35 @@ TEST_F(GuiScripted, ReplayingARecordedLogReproducesItsRollRate) {
   EXPECT_EQ(wb.loadOverlay(bad), bad + ": u1: missing: replaying on enroute_qc730 (voltage input) needs u1..u4");
 }
 
+TEST_F(GuiScripted, IdentifyPanelFitsTheStandAndAppliesTheFragmentToTheLiveVehicle) {
+  // The panel's calls: run the thrust-stand tool on the real Crazyflie ramp, write the fragment,
+  // apply it to the Crazyflie preset; the live model then flies with the identified kT.
+  ASSERT_EQ(app.bench().loadVehicle("crazyflie21_brushed"), "");
+  ASSERT_EQ(app.startIdentify("thrust"), "") << app.ui().identify.error;
+  const rbui::IdentifySession& s = app.ui().identify;
+  ASSERT_TRUE(s.has_result);
+  const rb::ident::Estimate* kT = nullptr;
+  for (const rb::ident::Estimate& e : s.result.estimates)
+    if (e.key == "propeller.kT") kT = &e;
+  ASSERT_NE(kT, nullptr);
+  ASSERT_FALSE(s.result.plots.empty());
+  for (int f = 0; f < 5; ++f) ASSERT_TRUE(app.frame());  // the panel draws its table and plots
+  const std::string frag = testing::TempDir() + "/identified_kT.toml";
+  app.ui().identify.fragment_path = frag;
+  ASSERT_EQ(app.ui().identify.writeFragment(frag), "");
+  rbui::Workbench& wb = app.bench();
+  ASSERT_EQ(wb.applyFragment(frag), "");
+  EXPECT_NEAR(wb.sim().model().vehicle().prop.kT_N_s2, kT->value[0], 1e-9 * kT->value[0]);
+  EXPECT_EQ(wb.fragments().size(), 1u);
+  for (int f = 0; f < 5; ++f) ASSERT_TRUE(app.frame());
+  // A broken fragment is refused with its line and leaves the vehicle as it was.
+  const std::string bad = testing::TempDir() + "/bad_fragment.toml";
+  std::ofstream(bad) << "[propeller]\nkT = { value = -1, unit = \"N/(rad/s)^2\", source = \"x\" }\n";
+  EXPECT_NE(wb.applyFragment(bad).find(bad + ":2: propeller.kT"), std::string::npos) << wb.status();
+  EXPECT_NEAR(wb.sim().model().vehicle().prop.kT_N_s2, kT->value[0], 1e-9 * kT->value[0]);
+  EXPECT_EQ(wb.fragments().size(), 1u);
+}
+
 int main(int argc, char** argv) {
   ::testing::InitGoogleTest(&argc, argv);
   return RUN_ALL_TESTS();

@@ -152,7 +152,7 @@ TEST(VehicleIo, UnknownTopLevelTableTypo) {
 TEST(VehicleIo, UnknownFieldInQuantity) {
   const std::string t = edit(kBase, R"(mass = { value = 3.08, unit = "kg", source = "test" })",
                              R"(mass = { value = 3.08, unit = "kg", sorce = "test" })");
-  EXPECT_EQ(errorOf(t), at(lineOf(t, "mass =")) + "body.mass: unknown field 'sorce' (expected value, unit, source)");
+  EXPECT_EQ(errorOf(t), at(lineOf(t, "mass =")) + "body.mass: unknown field 'sorce' (expected value, unit, source, uncertainty)");
 }
 
 TEST(VehicleIo, MissingUnit) {

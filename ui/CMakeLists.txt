@@ -7,7 +7,8 @@ find_package(glfw3 3.3 REQUIRED)
 find_package(OpenGL REQUIRED)
 
 set(ROTORBENCH_UI_SOURCES)
-foreach(f gl_lines plot view3d platform workbench app panel_vehicle panel_inputs panel_maneuvers panel_plots panel_view)
+foreach(f gl_lines plot plot_xy view3d platform workbench identify_session app panel_vehicle panel_inputs
+        panel_maneuvers panel_plots panel_view panel_identify)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${f}.cpp)
     list(APPEND ROTORBENCH_UI_SOURCES ${f}.cpp)
   endif()

@@ -43,6 +43,14 @@ std::string App::init(const AppOptions& o) {
   if (vehicle.empty()) vehicle = wb_.vehicleName().empty() ? "enroute_qc730" : wb_.vehicleName();
   err = wb_.loadVehicle(vehicle);
   if (!err.empty()) return err;
+  for (const std::string& f : o.fragments) {
+    err = wb_.applyFragment(f);
+    if (!err.empty()) return err;
+  }
+  if (!o.identify.empty()) {
+    err = startIdentify(o.identify);
+    if (!err.empty()) return err;
+  }
   if (o.gimbal) {
     err = wb_.setEffect(rb::Effect::Gimbal, true);
     if (!err.empty()) return err;
@@ -70,6 +78,27 @@ std::string App::init(const AppOptions& o) {
   return "";
 }
 
+std::string App::startIdentify(const std::string& spec) {
+  const std::size_t eq = spec.find('=');
+  bool ok = false;
+  IdentifySession& s = ui_.identify;
+  s.tool = identToolFromName(spec.substr(0, eq), &ok);
+  if (!ok) return "--identify: unknown tool \"" + spec.substr(0, eq) + "\" (bifilar, inertia, thrust, throttle, step, prop)";
+  if (eq != std::string::npos) {
+    const std::string file = spec.substr(eq + 1);
+    switch (s.tool) {
+      case IdentTool::Bifilar: s.rig_file = file; break;
+      case IdentTool::Components: s.components_file = file; break;
+      case IdentTool::Thrust:
+      case IdentTool::Throttle: s.stand_file = file; break;
+      case IdentTool::Step: s.step_file = file; break;
+      case IdentTool::Prop: s.prop_db = file; break;
+    }
+  }
+  ui_.show_identify = true;
+  return s.run();
+}
+
 bool App::frame() {
   if (platform_.shouldClose()) return false;
   const auto t0 = std::chrono::steady_clock::now();
@@ -91,6 +120,10 @@ bool App::frame() {
   drawViewPanel(wb_, ui_);
   placeNext("Maneuvers", display);
   drawManeuversPanel(wb_, ui_);
+  if (ui_.show_identify) {
+    placeNext("Identify", display);
+    drawIdentifyPanel(wb_, ui_);
+  }
   drawStatusBar(wb_, ui_, last_frame_ms_);
   platform_.render();
   ++frames_;

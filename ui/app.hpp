@@ -15,6 +15,8 @@ struct AppOptions {
   std::string maneuver;             ///< start this maneuver right away
   std::string overlay;              ///< load this Log CSV v1 for overlay ...
   bool replay = false;              ///< ... and replay its inputs
+  std::vector<std::string> fragments;  ///< preset fragments merged over the vehicle
+  std::string identify;             ///< "TOOL" or "TOOL=FILE": open the Identify panel and run it
   long frames = 0;                  ///< > 0: stop after this many frames
   std::string screenshot;           ///< write the last frame as PNG (+ "<png>.layout" rectangles)
   double time_scale = 1.0;
@@ -41,6 +43,8 @@ class App {
   long framesDone() const { return frames_; }
   const std::vector<double>& frameTimesMs() const { return frame_ms_; }
   std::string writeLayout(const std::string& path) const;
+  /// Open the Identify panel on a tool ("thrust" or "thrust=FILE") and run it; "" or the error.
+  std::string startIdentify(const std::string& spec);
 
  private:
   void loadSettings();

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "identify_session.hpp"
 #include "plot.hpp"
 #include "view3d.hpp"
 #include "workbench.hpp"
@@ -33,6 +34,9 @@ struct UiState {
     ImVec2 min, max;
   };
   std::vector<Rect> rects;
+  bool show_identify = false;  ///< the Identify panel is open
+  IdentifySession identify;
+  std::string identify_message;  ///< result of the last write / apply
   void addRect(const std::string& name, const ImVec2& a, const ImVec2& b) { rects.push_back({name, a, b}); }
 };
 
@@ -41,6 +45,7 @@ void drawInputsPanel(Workbench& wb, UiState& ui);
 void drawManeuversPanel(Workbench& wb, UiState& ui);
 void drawPlotsPanel(Workbench& wb, UiState& ui);
 void drawViewPanel(Workbench& wb, UiState& ui);
+void drawIdentifyPanel(Workbench& wb, UiState& ui);
 void drawStatusBar(Workbench& wb, UiState& ui, double frame_ms);
 /// Place a panel on first use (later runs take the saved layout from the ini file).
 void placeNext(const char* panel, const ImVec2& display);

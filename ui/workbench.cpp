@@ -49,12 +49,26 @@ std::string Workbench::loadVehicle(const std::string& name) {
     status_ = e.what();
     return status_;
   }
+  fragments_.clear();
   vehicle_name_ = edited.name;
   free_flight_ = rb::Maneuver{};
   free_flight_.name = "free flight";
   free_flight_.mode = rb::ManeuverMode::OpenLoop;
   free_flight_.duration_s = 1e9;
   free_flight_.initial_altitude_m = 10.0;
+  return restart();
+}
+
+std::string Workbench::applyFragment(const std::string& path) {
+  std::vector<std::string> with = fragments_;
+  with.push_back(path);
+  try {
+    edited = rb::loadVehicle(edited.source_file, {}, with);
+  } catch (const rb::InputError& e) {
+    status_ = e.what();
+    return status_;
+  }
+  fragments_ = with;
   return restart();
 }
 
@@ -338,7 +352,7 @@ std::string Workbench::loadOverlay(const std::string& path) {
 }
 
 void Workbench::clearOverlay() {
-  overlay_ = Overlay{};
+  overlay_ = Overlay();  // value-init: SeriesBuffer has an explicit default constructor
   if (drive_ == Drive::Replay) restart();
 }
 

@@ -59,6 +59,11 @@ class Workbench {
  public:
   /// Load a vehicle preset and start a free hover there. Returns "" or the error line.
   std::string loadVehicle(const std::string& name_or_path);
+  /// Reload the current vehicle's preset with a preset fragment (`rotorbench identify` output)
+  /// merged over it, after those applied before; edits made in the Vehicle panel since the
+  /// preset was loaded are replaced. Returns "" or the error line (the vehicle is then unchanged).
+  std::string applyFragment(const std::string& path);
+  const std::vector<std::string>& fragments() const { return fragments_; }
   /// Switch an effect on the vehicle and restart from trim.
   std::string setEffect(rb::Effect e, bool on);
   /// Rebuild the simulation from the edited vehicle (after parameter edits) at hover trim.
@@ -137,6 +142,7 @@ class Workbench {
   std::size_t replay_k_ = 0;
   std::map<std::string, double> replay_row0_;
   std::vector<std::string> vehicle_presets_, maneuver_presets_;
+  std::vector<std::string> fragments_;  ///< merged over the current preset, in order
 };
 
 const char* toString(Drive d);

@@ -1,9 +1,15 @@
 // The common identification result and its vehicle-preset fragment (identify.hpp).
 #include "rotorbench/identify.hpp"
 
+#include <chrono>
 #include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <sstream>
+
+#include "rotorbench/io_error.hpp"
 
 namespace rb::ident {
 namespace {
@@ -97,6 +103,29 @@ std::string fragmentToml(const Result& r, const std::string& date) {
     }
   }
   return o.str();
+}
+
+std::string todayIso() {
+  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[16];
+  std::strftime(buf, sizeof buf, "%Y-%m-%d", &tm);
+  return buf;
+}
+
+void writeFileAtomically(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) throw InputError(path, 0, "", "cannot write file");
+    f << text;
+    f.flush();
+    if (!f) throw InputError(path, 0, "", "write failed (disk full?)");
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) throw InputError(path, 0, "", "cannot replace file: " + ec.message());
 }
 
 std::string summaryText(const Result& r) {

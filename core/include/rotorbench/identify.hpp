@@ -54,6 +54,11 @@ struct Result {
 /// key, and the reported-only estimates as comments. Loaded by loadVehicle(..., fragments).
 /// `date` is ISO (YYYY-MM-DD); pass it in so that output is reproducible in tests.
 std::string fragmentToml(const Result& r, const std::string& date);
+/// Today's date (UTC) as YYYY-MM-DD, for the fragment's source fields.
+std::string todayIso();
+/// Write text via a temporary file and a rename, so that an existing file is never left
+/// half-written. Throws InputError naming the path if it cannot.
+void writeFileAtomically(const std::string& path, const std::string& text);
 /// Plain-text summary for the terminal: each estimate with unit and +- sigma, then notes.
 std::string summaryText(const Result& r);
 

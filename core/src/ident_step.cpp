@@ -1,0 +1,456 @@
+// Motor time constant from a step response (ident_step.hpp; seed 001 §3.5).
+#include "rotorbench/ident_step.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "rotorbench/conventions.hpp"
+#include "rotorbench/io_error.hpp"
+#include "rotorbench/table_csv.hpp"
+
+namespace rb::ident {
+namespace {
+
+constexpr std::size_t kMinRows = 20;
+constexpr std::size_t kMinPlateau = 5;  // samples for a level mean
+constexpr double kStepSigmas = 5.0;     // a step must move the level by this many noise sigmas
+// The final plateau starts 4 tau after the onset: the response is then within e^-4 = 1.8 % of
+// its final level. At 3 tau it would still be 5 % short, which would bias the 63 % level by 3 %
+// of the step and tau by about 8 %; hence the record must reach 4 tau past the onset.
+constexpr double kSettledTaus = 4.0;
+// Saturation: a run of at least 5 identical samples at the response's extreme that begins less
+// than 3 tau63 after the onset. A first-order response is still 5 % short of its final level at
+// 3 tau, so it cannot sit at its extreme there (not even when quantised, unless the step is under
+// 20 quanta); a response clipped at 90 % of its step flattens 2.75 tau63 after the onset, one
+// clipped at 80 % after 2.3 tau63.
+constexpr double kSaturatedTaus = 3.0;
+constexpr std::size_t kFlatRun = 5;
+const double k63 = 1.0 - std::exp(-1.0);  // first-order response at t = tau
+
+std::string num(double x, int digits = 4) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.*g", digits, x);
+  return buf;
+}
+
+std::string lower(const std::string& s) {
+  std::string out(s);
+  for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return out;
+}
+
+double median(std::vector<double> v) {
+  const std::size_t m = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(m), v.end());
+  if (v.size() % 2) return v[m];
+  const double hi = v[m];
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(m) - 1, v.end());
+  return 0.5 * (hi + v[m - 1]);
+}
+
+// Noise sigma of one sample from first differences, 1.4826 MAD / sqrt(2): for white noise the
+// differences have sigma sqrt(2) sigma, and the median ignores the few large differences of the
+// transient itself. At least the quantisation noise q / sqrt(12) of the smallest nonzero
+// difference q: a quantised speed with less noise than its quantum has a MAD of zero.
+double noiseSigma(const std::vector<double>& w) {
+  std::vector<double> d(w.size() - 1);
+  double q = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 1; i < w.size(); ++i) {
+    d[i - 1] = w[i] - w[i - 1];
+    if (d[i - 1] != 0.0) q = std::min(q, std::fabs(d[i - 1]));
+  }
+  const double md = median(d);
+  for (double& x : d) x = std::fabs(x - md);
+  return std::max(1.4826 * median(d) / std::sqrt(2.0), std::isfinite(q) ? q / std::sqrt(12.0) : 0.0);
+}
+
+struct Level {
+  double mean = 0.0, sigma = 0.0;  // sigma of the mean: std / sqrt(n)
+  std::size_t n = 0;
+};
+
+Level levelOf(const std::vector<double>& w, std::size_t a, std::size_t b) {
+  Level l;
+  l.n = b - a;
+  for (std::size_t i = a; i < b; ++i) l.mean += w[i];
+  l.mean /= double(l.n);
+  double ss = 0.0;
+  for (std::size_t i = a; i < b; ++i) ss += (w[i] - l.mean) * (w[i] - l.mean);
+  l.sigma = std::sqrt(ss / double(l.n - 1) / double(l.n));
+  return l;
+}
+
+// w(t) = w0 before the onset ts, w1 + (w0 - w1) exp(-(t - ts)/tau) after it.
+struct FirstOrder {
+  double w0 = 0.0, w1 = 0.0, tau = 0.0, ts = 0.0;
+  double at(double t) const { return t < ts ? w0 : w1 + (w0 - w1) * std::exp(-(t - ts) / tau); }
+};
+
+struct Fit {
+  FirstOrder m;
+  Eigen::Matrix4d cov = Eigen::Matrix4d::Zero();  // (w0, w1, tau, ts); zero row/column if fixed
+  double rms = 0.0;
+  bool ok = false;
+};
+
+// Residuals r = w - f and Jacobian df/dp for p = (w0, w1, tau, ts); the ts column only if fitted.
+void evaluate(const std::vector<double>& t, const std::vector<double>& w, const Eigen::Vector4d& p,
+              int np, Eigen::VectorXd* r, Eigen::MatrixXd* J) {
+  const Eigen::Index n = static_cast<Eigen::Index>(t.size());
+  r->resize(n);
+  if (J) J->setZero(n, np);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double ti = t[static_cast<std::size_t>(i)];
+    double f = p[0];
+    if (ti < p[3]) {
+      if (J) (*J)(i, 0) = 1.0;
+    } else {
+      const double x = (ti - p[3]) / p[2];
+      const double e = std::exp(-x);
+      f = p[1] + (p[0] - p[1]) * e;
+      if (J) {
+        (*J)(i, 0) = e;
+        (*J)(i, 1) = 1.0 - e;
+        (*J)(i, 2) = (p[0] - p[1]) * e * x / p[2];
+        if (np == 4) (*J)(i, 3) = (p[0] - p[1]) * e / p[2];
+      }
+    }
+    (*r)[i] = w[static_cast<std::size_t>(i)] - f;
+  }
+}
+
+// Levenberg-Marquardt with Marquardt's diagonal scaling (the parameters differ by 4 orders of
+// magnitude: rad/s levels, a tau of 0.07 s); tau is kept positive by rejecting steps.
+Fit fitFirstOrder(const std::vector<double>& t, const std::vector<double>& w, const FirstOrder& start,
+                  bool fit_onset) {
+  const int np = fit_onset ? 4 : 3;
+  Eigen::Vector4d p(start.w0, start.w1, start.tau, start.ts);
+  Eigen::VectorXd r, rn;
+  Eigen::MatrixXd J;
+  evaluate(t, w, p, np, &r, &J);
+  double rss = r.squaredNorm();
+  double lambda = 1e-3;
+  for (int it = 0; it < 500; ++it) {
+    const Eigen::MatrixXd A = J.transpose() * J;
+    const Eigen::VectorXd g = J.transpose() * r;
+    bool accepted = false, converged = false;
+    while (lambda < 1e12) {
+      Eigen::MatrixXd Al = A;
+      Al.diagonal() *= 1.0 + lambda;
+      const Eigen::VectorXd dp = Al.ldlt().solve(g);
+      Eigen::Vector4d pn = p;
+      pn.head(np) += dp;
+      if (!dp.allFinite() || !(pn[2] > 0.0)) {
+        lambda *= 10.0;
+        continue;
+      }
+      evaluate(t, w, pn, np, &rn, nullptr);
+      const double rss_new = rn.squaredNorm();
+      if (rss_new < rss) {
+        converged = rss - rss_new <= 1e-14 * rss;
+        p = pn;
+        rss = rss_new;
+        lambda = std::max(lambda / 10.0, 1e-12);
+        accepted = true;
+        break;
+      }
+      lambda *= 10.0;
+    }
+    evaluate(t, w, p, np, &r, &J);
+    if (!accepted || converged) break;
+  }
+  Fit f;
+  f.m = {p[0], p[1], p[2], p[3]};
+  const double n = double(t.size());
+  f.rms = std::sqrt(rss / n);
+  const Eigen::MatrixXd A = J.transpose() * J;
+  const Eigen::FullPivLU<Eigen::MatrixXd> lu(A);
+  f.ok = lu.isInvertible() && p.allFinite();
+  if (f.ok) f.cov.topLeftCorner(np, np) = rss / (n - np) * lu.inverse();
+  return f;
+}
+
+// Column by explicit name, else the first of the usual names.
+int column(const NumericTable& tbl, const std::string& name, const std::vector<std::string>& usual,
+           const std::string& what, bool required) {
+  if (!name.empty()) {
+    const int i = tbl.find(name);
+    if (i < 0)
+      throw InputError(tbl.file, tbl.header_line, name, "no such column (have: " + tbl.columnList() + ")");
+    return i;
+  }
+  const int i = tbl.findAny(usual);
+  if (i < 0 && required) {
+    std::string list;
+    for (const std::string& u : usual) list += (list.empty() ? "" : ", ") + u;
+    throw InputError(tbl.file, tbl.header_line, what,
+                     "no " + what + " column (looked for " + list + "; have: " + tbl.columnList() +
+                         "): name it explicitly");
+  }
+  return i;
+}
+
+double speedFactor(const std::string& file, const std::string& unit) {
+  if (unit == "rad/s") return 1.0;
+  if (unit == "rpm") return 2.0 * kPi / 60.0;
+  if (unit == "rev/s") return 2.0 * kPi;
+  if (unit == "deg/s") return kPi / 180.0;
+  throw InputError(file, 0, "speed_unit", "unknown unit '" + unit + "' (rad/s, rpm, rev/s, deg/s)");
+}
+
+// Centred moving average over 2h+1 samples (shorter at the ends).
+std::vector<double> smooth(const std::vector<double>& w, std::size_t h) {
+  std::vector<double> s(w.size());
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    const std::size_t a = i >= h ? i - h : 0, b = std::min(w.size(), i + h + 1);
+    double sum = 0.0;
+    for (std::size_t k = a; k < b; ++k) sum += w[k];
+    s[i] = sum / double(b - a);
+  }
+  return s;
+}
+
+std::size_t firstAtOrAfter(const std::vector<double>& t, double T) {
+  return static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), T) - t.begin());
+}
+
+}  // namespace
+
+Result identifyStepFromTimes(double t0_s, double t63_s) {
+  if (!std::isfinite(t0_s) || !std::isfinite(t63_s))
+    throw InputError("command line", 0, "t0/t63", "not a finite time");
+  if (!(t63_s > t0_s))
+    throw InputError("command line", 0, "t63",
+                     "T63 " + num(t63_s, 8) + " s must come after T0 " + num(t0_s, 8) + " s");
+  Result r;
+  r.tool = "step";
+  r.inputs = {"command line"};
+  r.estimates.push_back({"motor.tau_up", "tau (63 % point)", {t63_s - t0_s}, {}, "s",
+                         "seed 001 §3.5 hand method: tau = T63 - T0 = " + num(t63_s, 8) + " - " +
+                             num(t0_s, 8) + " s"});
+  r.notes.push_back("tau = T63 - T0 includes any dead time between the command and the response; "
+                    "two read-off times carry no noise estimate, so no uncertainty is given");
+  r.notes.push_back("written as motor.tau_up: the direction of the step is not known from two times");
+  return r;
+}
+
+Result identifyStep(const StepOptions& o) {
+  const NumericTable tbl = readNumericCsv(o.file);
+  const std::string& file = tbl.file;
+  const int ti = column(tbl, o.time_col, {"t", "time", "time_s", "t_s", "timestamp"}, "time", true);
+  const int wi = column(tbl, o.speed_col,
+                        {"w", "omega", "rpm", "speed", "rotor_speed", "motor_speed", "w_rad_s"}, "speed",
+                        true);
+  const int ci = column(tbl, o.command_col, {"command", "cmd", "throttle", "input"}, "command", false);
+  const std::string t_name = tbl.columns[std::size_t(ti)].name;
+  const std::string w_name = tbl.columns[std::size_t(wi)].name;
+  if (tbl.rows() < kMinRows)
+    throw InputError(file, tbl.lines.back(), w_name,
+                     std::to_string(tbl.rows()) + " rows, a step response needs at least " +
+                         std::to_string(kMinRows));
+  std::vector<double> t = tbl.requireIncreasing(t_name);
+  std::vector<double> w = tbl.requireIndex(wi);
+  const std::string th = lower(t_name), wh = lower(w_name);
+  const bool t_ms = th.find("[ms]") != std::string::npos || th.find("(ms)") != std::string::npos ||
+                    (th.size() > 3 && th.compare(th.size() - 3, 3, "_ms") == 0);
+  for (double& x : t) x *= t_ms ? 1e-3 : 1.0;
+  const std::string unit = !o.speed_unit.empty()              ? o.speed_unit
+                           : wh.find("rpm") != std::string::npos ? "rpm"
+                                                                 : "rad/s";
+  const double to_rad_s = speedFactor(file, unit);
+  for (double& x : w) x *= to_rad_s;
+  const std::size_t n = t.size();
+  const double sn = noiseSigma(w);
+  double w_abs = 0.0;
+  for (const double x : w) w_abs = std::max(w_abs, std::fabs(x));
+  const double step_threshold = kStepSigmas * std::max(sn, 1e-9 * (w_abs + 1.0));
+
+  Result r;
+  r.tool = "step";
+  r.inputs = {file};
+  r.notes.push_back("time column '" + t_name + "' in " + (t_ms ? "ms" : "s") + ", speed column '" +
+                    w_name + "' in " + unit + "; values below in rad/s");
+
+  // Step time T0: from the command, the option, or (crudely here, refined by the fit) the data.
+  double T0 = 0.0, sT0 = 0.0;
+  std::string t0_method;
+  bool t0_from_fit = false;
+  if (ci >= 0) {
+    const std::vector<double>& c = tbl.requireIndex(ci);
+    const std::string& c_name = tbl.columns[std::size_t(ci)].name;
+    const double c_jump = c.back() - c.front();
+    if (c_jump == 0.0) throw InputError(file, 0, c_name, "the command does not change: no step");
+    std::size_t k = 1;
+    while (std::fabs(c[k] - c.front()) <= 0.5 * std::fabs(c_jump)) ++k;
+    // T0 is the time the new command is logged, exact by definition: any offset between the
+    // logged and the applied command shows up as dead time.
+    T0 = t[k];
+    t0_method = "first sample with the new command '" + c_name + "' (line " + std::to_string(tbl.lines[k]) + ")";
+  } else if (o.step_time_s >= 0.0) {
+    if (!(o.step_time_s > t.front() && o.step_time_s < t.back()))
+      throw InputError(file, 0, "step_time", "step time " + num(o.step_time_s, 8) + " s is outside the record (" +
+                                                 num(t.front(), 8) + " .. " + num(t.back(), 8) + " s)");
+    T0 = o.step_time_s;
+    t0_method = "given";
+  } else {
+    // Departure from the initial plateau: three samples in a row beyond 5 noise sigmas of the
+    // median of the first 5 % of the record, on the same side.
+    const std::size_t m = std::max(kMinPlateau, n / 20);
+    const double ref = median(std::vector<double>(w.begin(), w.begin() + long(m)));
+    std::size_t dep = n;
+    for (std::size_t i = 0; i + 2 < n && dep == n; ++i) {
+      const double d0 = w[i] - ref, d1 = w[i + 1] - ref, d2 = w[i + 2] - ref;
+      if (std::fabs(d0) > step_threshold && std::fabs(d1) > step_threshold && std::fabs(d2) > step_threshold &&
+          d0 * d1 > 0.0 && d1 * d2 > 0.0)
+        dep = i;
+    }
+    if (dep == n)
+      throw InputError(file, 0, w_name, "no step found: the speed never leaves its initial level " + num(ref) +
+                                            " rad/s by 5 noise sigmas (sigma " + num(sn, 3) + " rad/s)");
+    T0 = t[dep > 0 ? dep - 1 : 0];
+    t0_from_fit = true;
+  }
+
+  auto preStep = [&](double T) {
+    const std::size_t i0 = firstAtOrAfter(t, T);
+    if (i0 < kMinPlateau)
+      throw InputError(file, tbl.lines[i0], t_name,
+                       std::to_string(i0) + " samples before the step at " + num(T, 8) +
+                           " s, the initial level needs " + std::to_string(kMinPlateau));
+    return levelOf(w, 0, i0);
+  };
+  Level pre = preStep(T0);
+  const Level tail = levelOf(w, n - std::max(kMinPlateau, n / 10), n);
+  const double jump = tail.mean - pre.mean;
+  if (!(std::fabs(jump) > step_threshold))
+    throw InputError(file, 0, w_name, "no step found: the level changes by " + num(jump, 3) +
+                                          " rad/s, less than 5 noise sigmas (sigma " + num(sn, 3) + " rad/s)");
+  const double dir = jump > 0.0 ? 1.0 : -1.0;
+  const std::string key = dir > 0.0 ? "motor.tau_up" : "motor.tau_down";
+
+  // First guess of tau: the raw 63 % crossing with the crude levels.
+  std::size_t ic = firstAtOrAfter(t, T0);
+  while (ic < n && (w[ic] - (pre.mean + k63 * jump)) * dir < 0.0) ++ic;
+  const double dt_med = (t.back() - t.front()) / double(n - 1);
+  const double tau_guess = std::max(ic < n ? t[ic] - T0 : 0.0, dt_med);
+
+  const bool fit_onset = t0_from_fit || o.fit_dead_time;
+  const Fit fit = fitFirstOrder(t, w, {pre.mean, tail.mean, tau_guess, T0}, fit_onset);
+  if (!fit.ok) throw InputError(file, 0, w_name, "the first-order fit did not converge");
+  const double onset = fit.m.ts, tau = fit.m.tau, s_tau = std::sqrt(fit.cov(2, 2));
+  if (t0_from_fit) {
+    T0 = onset;
+    sT0 = std::sqrt(fit.cov(3, 3));
+    t0_method = "fitted onset of the response (no command column, no step time given)";
+    pre = preStep(T0);
+  }
+
+  const double settled = onset + kSettledTaus * tau;
+  const std::size_t k4 = firstAtOrAfter(t, settled);
+  if (n - k4 < 2 * kMinPlateau)
+    throw InputError(file, tbl.lines.back(), t_name,
+                     "step too close to the end of the record: it ends " + num(t.back() - onset, 3) + " s (" +
+                         num((t.back() - onset) / tau, 2) + " tau) after the onset at " + num(onset, 8) +
+                         " s; the final level needs data from 4 tau (" + num(kSettledTaus * tau, 3) +
+                         " s) on, at least " + std::to_string(2 * kMinPlateau) + " samples");
+  // The final level is the mean of the later half of the samples from 4 tau on: the unsettled
+  // remainder, e^-4 = 1.8 % of the step at 4 tau, would otherwise be several sigmas of a long
+  // plateau's mean (e.g. 2 sigma for 15 rpm noise on a 1077 rpm step with 9 tau of record).
+  const std::size_t k1 = k4 + (n - k4) / 2;
+  const Level fin = levelOf(w, k1, n);
+
+  // 63 % point on the lightly smoothed speed: a centred mean over at most 0.2 tau biases T63 by
+  // (span/tau)^2 / 24 < 0.2 % of tau (curvature of the exponential).
+  const double delta = fin.mean - pre.mean;
+  const double L = pre.mean + k63 * delta;
+  const std::size_t h = std::min<std::size_t>(4, std::size_t(0.1 * tau / dt_med));
+  const std::vector<double> s = smooth(w, h);
+  std::size_t i = std::max<std::size_t>(firstAtOrAfter(t, T0), 1);
+  while (i < n && (s[i] - L) * dir < 0.0) ++i;
+  if (i == n) throw InputError(file, 0, w_name, "the speed never crosses its 63 % level " + num(L) + " rad/s");
+  const double T63 = t[i - 1] + (L - s[i - 1]) / (s[i] - s[i - 1]) * (t[i] - t[i - 1]);
+  const double tau63 = T63 - T0;
+  // sigma of T63: the level noise (smoothed sample, both plateau means) over the local slope.
+  const double slope = std::fabs(delta) / tau * std::exp(-std::max(T63 - onset, 0.0) / tau);
+  const double s_level = std::sqrt(sn * sn / double(2 * h + 1) + std::pow((1.0 - k63) * pre.sigma, 2) +
+                                   std::pow(k63 * fin.sigma, 2));
+  const double sT63 = s_level / slope;
+  const double s_tau63 = std::sqrt(sT63 * sT63 + sT0 * sT0);
+
+  // Saturation: the extreme of the response held in a flat run too early (see kSaturatedTaus).
+  const std::size_t i0 = firstAtOrAfter(t, T0);
+  double extreme = w[i0];
+  for (std::size_t k = i0; k < n; ++k) extreme = dir > 0.0 ? std::max(extreme, w[k]) : std::min(extreme, w[k]);
+  for (std::size_t k = i0; k < n; ++k) {
+    std::size_t run = 0;
+    while (k + run < n && w[k + run] == extreme) ++run;
+    if (run >= kFlatRun) {
+      if (t[k] - onset < kSaturatedTaus * (T63 - onset))
+        throw InputError(file, tbl.lines[k], w_name,
+                         "saturated step: the speed sits at its extreme " + num(extreme, 6) + " rad/s for " +
+                             std::to_string(run) + " samples from t = " + num(t[k], 8) + " s, only " +
+                             num((t[k] - onset) / (T63 - onset), 2) +
+                             " tau63 after the onset, where a first-order response is still rising: clipped "
+                             "(sensor range, ESC or supply limit); repeat with a smaller step");
+      break;
+    }
+    k += run;
+  }
+
+  const std::string onset_how = t0_from_fit ? "onset fitted" : fit_onset ? "dead time fitted" : "no dead time";
+  r.estimates.push_back({key, "tau (fit)", {tau}, {s_tau}, "s",
+                         "first-order LSQ fit (Levenberg-Marquardt, " + onset_how + "), " + std::to_string(n) +
+                             " points, RMS residual " + num(fit.rms, 3) + " rad/s"});
+  r.estimates.push_back({"", "tau (63 % point)", {tau63}, {s_tau63}, "s",
+                         "T63 - T0, first crossing of w0 + 0.632 (w1 - w0) by a " + std::to_string(2 * h + 1) +
+                             "-sample centred mean (seed 001 §3.5)"});
+  if (fit_onset && !t0_from_fit)
+    r.estimates.push_back({"", "dead time (fit)", {onset - T0}, {std::sqrt(fit.cov(3, 3))}, "s",
+                           "onset of the fitted response minus T0"});
+  r.estimates.push_back({"", "T0", {T0}, {sT0}, "s", t0_method});
+  r.estimates.push_back({"", "T63", {T63}, {sT63}, "s", "interpolated crossing of the 63 % level"});
+  r.estimates.push_back({"", "initial speed", {pre.mean}, {pre.sigma}, "rad/s",
+                         "mean of the " + std::to_string(pre.n) + " samples before T0"});
+  r.estimates.push_back({"", "final speed", {fin.mean}, {fin.sigma}, "rad/s",
+                         "mean of the last " + std::to_string(fin.n) + " samples, the later half from 4 tau after the onset"});
+  r.estimates.push_back({"", "noise sigma", {sn}, {}, "rad/s", "1.4826 MAD of first differences / sqrt(2), at least quantum / sqrt(12)"});
+
+  if (fit_onset && !t0_from_fit) {
+    const double Td = onset - T0, sTd = std::sqrt(fit.cov(3, 3));
+    if (Td > 3.0 * sTd)
+      r.notes.push_back("dead time " + num(Td, 3) + " s: the 63 % point reads tau + Td (" + num(tau63, 3) +
+                        " s); the preset's first-order motor has no delay, so " + key +
+                        " takes the fit's tau and the delay is not in the fragment");
+    else if (Td < -3.0 * sTd)
+      r.notes.push_back("the response starts " + num(-Td, 3) +
+                        " s before the command changes: the command is logged late");
+  }
+  if (t0_from_fit)
+    r.notes.push_back("no command column and no step time: T0 is the fitted onset, so a dead time "
+                      "cannot be told apart from T0 and both methods exclude it");
+  if (sn > 0.0 && fit.rms > 1.5 * sn)
+    r.notes.push_back("fit residual RMS " + num(fit.rms, 3) + " rad/s is " + num(fit.rms / sn, 2) +
+                      " times the sample noise: the response is not first order (or the noise is "
+                      "coloured), and the fit's sigma is too small");
+
+  Plot p{"Step response", "time [s]", "rotor speed [rad/s]", {}};
+  Plot res{"First-order fit residual", "time [s]", "measured - fit [rad/s]", {}};
+  Series data{"measured", t, w, true}, model{"first-order fit", t, {}, false};
+  Series resid{"residual", t, {}, true};
+  for (std::size_t k = 0; k < n; ++k) {
+    model.y.push_back(fit.m.at(t[k]));
+    resid.y.push_back(w[k] - model.y.back());
+  }
+  p.series = {data, model, {"63 % level", {T0, T63}, {L, L}, false}, {"T0, T63", {T0, T63}, {pre.mean, L}, true}};
+  res.series = {resid};
+  r.plots = {p, res};
+  return r;
+}
+
+}  // namespace rb::ident
