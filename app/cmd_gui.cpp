@@ -20,6 +20,8 @@ void addGuiCommand(CLI::App& app, Options* o) {
   o->gui->add_option("--frame-dt", o->frame_dt, "advance this much wall time per frame [s] (deterministic runs)");
   o->gui->add_option("--prefill", o->prefill, "simulate this long before the first frame [s] (full plots)");
   o->gui->add_option("--overlay", o->overlay, "Log CSV v1 to overlay on the plots");
+  o->gui->add_option("--overlay-mapping", o->overlay_mapping,
+                     "read the overlay through this mapping (presets/logs/NAME or a file)");
   o->gui->add_flag("--replay", o->replay, "replay the overlay's inputs through the model");
   o->gui->add_option("--fragment", o->fragments, "merge a preset fragment over the vehicle (repeatable)");
   o->gui->add_option("--identify", o->identify,
@@ -62,6 +64,7 @@ int cmdGui(const Options& o) {
     a.height = h;
   }
   a.overlay = o.overlay;
+  a.overlay_mapping = o.overlay_mapping;
   a.replay = o.replay;
   a.fragments = o.fragments;
   a.identify = o.identify;

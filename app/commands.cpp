@@ -1,5 +1,7 @@
 #include "commands.hpp"
 
+#include "cmd_log.hpp"
+
 #include <atomic>
 #include <cmath>
 #include <cstdio>
@@ -302,6 +304,7 @@ void addCommands(CLI::App& app, Options* o) {
   o->demo = app.add_subcommand("demo", "headless demo: thesis hover and climb validation, a roll doublet");
   o->demo->add_option("--out", o->out, "also write the doublet's log here");
   addIdentifyCommand(app);
+  addLogCommand(app);
 }
 
 int dispatch(CLI::App&, const Options& o) {
@@ -311,6 +314,7 @@ int dispatch(CLI::App&, const Options& o) {
   if (o.list->parsed()) return cmdList();
   if (o.demo->parsed()) return cmdDemo(o);
   if (identifyParsed()) return cmdIdentify();
+  if (logParsed()) return cmdLog();
   return cmdGui(o);  // no subcommand: the workbench
 }
 

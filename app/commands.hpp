@@ -41,6 +41,7 @@ struct Options {
   bool frame_stats = false;
   bool no_persist = false;
   std::string overlay;
+  std::string overlay_mapping;
   bool replay = false;
   std::string window_size = "1600x1000";
   std::string identify;  // TOOL or TOOL=FILE

@@ -1,4 +1,4 @@
-// rotorbench: command-line entry point. Subcommands: run, trim, batch, list, demo, identify, gui.
+// rotorbench: command-line entry point. Subcommands: run, trim, batch, list, demo, identify, log, gui.
 #include <CLI/CLI.hpp>
 
 #include <cstdio>

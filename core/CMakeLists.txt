@@ -20,6 +20,7 @@ add_library(rotorbench_core
   src/realtime.cpp
   src/table_csv.cpp
   src/identify.cpp
+  src/log_import.cpp
 )
 # Identification tools (issue 5): one source per tool, added as they are written.
 foreach(s ident_inertia ident_stand ident_step ident_prop)

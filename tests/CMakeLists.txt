@@ -43,6 +43,7 @@ if(TARGET rotorbench_ui)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_gui_scripted.cpp)
     add_executable(test_gui_scripted test_gui_scripted.cpp)
     target_link_libraries(test_gui_scripted PRIVATE rotorbench_ui GTest::gtest)
+    target_compile_definitions(test_gui_scripted PRIVATE ROTORBENCH_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
   endif()
   if(XVFB_RUN)
     add_test(NAME Gui.ScreenshotRollDoublet

@@ -1,6 +1,8 @@
 // Frames and attitude conventions: Hamilton scalar-first quaternion, Euler 3-2-1 (thesis eq. 1.1).
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <random>
 
 #include "rotorbench/conventions.hpp"
@@ -56,4 +58,10 @@ TEST(Conventions, HamiltonProductAndKinematics) {
   const double h = 1e-7;
   const Eigen::Matrix3d Rdot = (quatToRotation(q + h * quatDerivative(q, w)) - quatToRotation(q)) / h;
   EXPECT_NEAR((Rdot - quatToRotation(q) * skew(w)).norm(), 0.0, 1e-6);
+}
+
+TEST(Conventions, MissingAttitudeGivesNaNAnglesNotNinetyDegrees) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const Eigen::Vector3d e = quatToEuler321(Quat4(nan, nan, nan, nan));
+  EXPECT_TRUE(std::isnan(e[0]) && std::isnan(e[1]) && std::isnan(e[2])) << e.transpose();
 }

@@ -172,6 +172,22 @@ TEST_F(GuiScripted, IdentifyPanelFitsTheStandAndAppliesTheFragmentToTheLiveVehic
   EXPECT_EQ(wb.fragments().size(), 1u);
 }
 
+TEST_F(GuiScripted, RealThesisDoubletOverlaysThroughItsMappingAndReplays) {
+  // The thesis roll doublet (headerless CSV) through presets/logs/thesis_doublets.toml: its
+  // measured roll rate is overlaid, and its voltages replay through the model.
+  const std::string log = std::string(ROTORBENCH_SHARED_DATA) + "/thesis_doublets/roll.csv";
+  if (!std::ifstream(log)) GTEST_SKIP() << "missing " << log;
+  rbui::Workbench& wb = app.bench();
+  ASSERT_EQ(wb.loadOverlay(log, "thesis_doublets"), "") << wb.status();
+  EXPECT_EQ(wb.vehicleName(), "enroute_qc730");
+  ASSERT_TRUE(wb.overlay().has_rates[0]);
+  EXPECT_EQ(wb.overlay().t.size(), 499u);  // 500 rows, the logger's initialisation row dropped
+  ASSERT_EQ(wb.startReplay(), "");
+  for (int f = 0; f < 40 && !wb.paused; ++f) ASSERT_TRUE(app.frame());
+  EXPECT_GT(wb.sim().time(), 0.5);
+  EXPECT_TRUE(wb.sim().state().x.allFinite());
+}
+
 int main(int argc, char** argv) {
   ::testing::InitGoogleTest(&argc, argv);
   return RUN_ALL_TESTS();

@@ -62,7 +62,9 @@ TEST(TableCsv, RaggedRowsEmptyAndBinaryFilesAreRejected) {
   EXPECT_EQ(inputErrorOf([] { rb::readNumericCsvString("", "s.csv"); }), "s.csv: empty file (no header, no data)");
   EXPECT_EQ(inputErrorOf([] { rb::readNumericCsvString(std::string("a,b\n1,\0", 8), "s.csv"); }),
             "s.csv:2: binary data (NUL byte): not a CSV text file");
-  EXPECT_EQ(inputErrorOf([] { rb::readNumericCsvString("a,b\n", "s.csv", {{}, 1 << 20, 3}); }),
+  rb::CsvReadOptions three;
+  three.min_rows = 3;
+  EXPECT_EQ(inputErrorOf([&] { rb::readNumericCsvString("a,b\n", "s.csv", three); }),
             "s.csv:1: 0 data rows, need at least 3");
   EXPECT_EQ(inputErrorOf([] { rb::readNumericCsv("/nonexistent/x.csv"); }), "/nonexistent/x.csv: cannot open file");
 }
@@ -96,6 +98,31 @@ TEST(TableCsv, ReadsTheRealStandFormats) {
   const rb::NumericTable c = rb::readNumericCsv(ROTORBENCH_SHARED_DATA "/thruststand/crazyflie/cf21_eckart1__data.csv");
   EXPECT_EQ(c.find("weight"), 6);
   EXPECT_EQ(c.require("weight").size(), c.rows());
+}
+
+}  // namespace
+
+namespace {
+
+TEST(TableCsv, KeepsNamedColumnsAsText) {
+  rb::CsvReadOptions o;
+  o.text_columns = {"name"};
+  const rb::NumericTable t = rb::readNumericCsvString("name,x\napc 10x4.7 ,1\nance,2\n", "s.csv", o);
+  EXPECT_EQ(t.requireText("name"), (std::vector<std::string>{"apc 10x4.7", "ance"}));
+  EXPECT_EQ(inputErrorOf([&] { t.requireText("x"); }), "s.csv:1: x: column not read as text (a tool's bug)");
+  o.text_columns = {"label"};
+  EXPECT_EQ(inputErrorOf([&] { rb::readNumericCsvString("name,x\na,1\n", "s.csv", o); }),
+            "s.csv:1: label: no such column (have: name, x)");
+}
+
+TEST(TableCsv, SelectTakesTheGivenNameOrTheFirstUsualOne) {
+  const rb::NumericTable t = rb::readNumericCsvString("time_s,rpm\n0,1\n", "s.csv");
+  EXPECT_EQ(t.select("", {"t", "time_s"}, true, "time"), 0);
+  EXPECT_EQ(t.select("rpm", {"t"}, true, "speed"), 1);
+  EXPECT_EQ(t.select("", {"cmd"}, false, "command"), -1);
+  EXPECT_EQ(inputErrorOf([&] { t.select("w", {}, true, "speed"); }), "s.csv:1: w: no such column (have: time_s, rpm)");
+  EXPECT_EQ(inputErrorOf([&] { t.select("", {"thrust", "weight"}, true, "thrust"); }),
+            "s.csv:1: thrust: no thrust column (looked for thrust, weight; have: time_s, rpm): name it explicitly");
 }
 
 }  // namespace

@@ -61,7 +61,7 @@ std::string App::init(const AppOptions& o) {
     if (!err.empty()) return err;
   }
   if (!o.overlay.empty()) {
-    err = wb_.loadOverlay(o.overlay);
+    err = wb_.loadOverlay(o.overlay, o.overlay_mapping);
     if (!err.empty()) return err;
     if (o.replay) {
       err = wb_.startReplay();

@@ -14,6 +14,7 @@ struct AppOptions {
   std::string vehicle;              ///< "" = last used (settings), else enroute_qc730
   std::string maneuver;             ///< start this maneuver right away
   std::string overlay;              ///< load this Log CSV v1 for overlay ...
+  std::string overlay_mapping;      ///< ... or any CSV through this mapping
   bool replay = false;              ///< ... and replay its inputs
   std::vector<std::string> fragments;  ///< preset fragments merged over the vehicle
   std::string identify;             ///< "TOOL" or "TOOL=FILE": open the Identify panel and run it

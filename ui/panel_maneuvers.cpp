@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "panels.hpp"
+#include "rotorbench/vehicle_io.hpp"
 
 namespace rbui {
 
@@ -34,12 +35,21 @@ void drawManeuversPanel(Workbench& wb, UiState& ui) {
   ImGui::EndChild();
   // A real or recorded log: overlay its outputs and replay its inputs through the model.
   ImGui::Separator();
-  ImGui::TextUnformatted("log overlay (Log CSV v1)");
+  ImGui::TextUnformatted("log overlay");
   static char path[512] = "";
+  static std::string mapping;  // "" = Log CSV v1, else a mapping under presets/logs/
+  static const std::vector<std::string> mappings = rb::listPresets("logs");
   ImGui::SetNextItemWidth(-150);
   ImGui::InputText("##overlay", path, sizeof path);
   ImGui::SameLine();
-  if (ImGui::Button("Load")) wb.loadOverlay(path);
+  if (ImGui::Button("Load")) wb.loadOverlay(path, mapping);
+  ImGui::SetNextItemWidth(-150);
+  if (ImGui::BeginCombo("format", mapping.empty() ? "Log CSV v1" : mapping.c_str())) {
+    if (ImGui::Selectable("Log CSV v1", mapping.empty())) mapping.clear();
+    for (const std::string& m : mappings)
+      if (ImGui::Selectable(m.c_str(), m == mapping)) mapping = m;
+    ImGui::EndCombo();
+  }
   const Overlay& ov = wb.overlay();
   if (ov.loaded) {
     ImGui::SameLine();

@@ -280,10 +280,23 @@ const char* inputPrefixFor(rb::InputKind k) {
 }
 }  // namespace
 
-std::string Workbench::loadOverlay(const std::string& path) {
+std::string Workbench::loadOverlay(const std::string& path, const std::string& mapping) {
   rb::LogData d;
+  std::vector<std::string> import_notes;
   try {
-    d = rb::readLogCsv(path);
+    if (mapping.empty()) {
+      d = rb::readLogCsv(path);
+    } else {
+      rb::ImportedLog im = rb::importLog(path, mapping);
+      // The mapping numbers the rotors as its vehicle preset: replay on that vehicle.
+      if (!im.vehicle.empty() && im.vehicle != vehicle_name_) {
+        const std::string err = loadVehicle(im.vehicle);
+        if (!err.empty()) return err;
+        import_notes.push_back("vehicle " + im.vehicle + " loaded: the mapping numbers its rotors");
+      }
+      import_notes.insert(import_notes.end(), im.notes.begin(), im.notes.end());
+      d = std::move(im.log);
+    }
   } catch (const rb::InputError& e) {
     status_ = e.what();
     return status_;
@@ -339,6 +352,7 @@ std::string Workbench::loadOverlay(const std::string& path) {
   for (int i = 0; i < v.n_rotors; ++i)
     fill("w" + std::to_string(i + 1), &o.w[static_cast<std::size_t>(i)], &o.has_w[static_cast<std::size_t>(i)], 1.0);
   for (const std::string& c : d.ignored_columns) o.notes.push_back("ignored column " + c);
+  o.notes.insert(o.notes.end(), import_notes.begin(), import_notes.end());
   o.loaded = true;
   overlay_ = std::move(o);
   // Keep the log's first row for the replay's initial state.

@@ -10,6 +10,7 @@
 
 #include "plot.hpp"
 #include "rotorbench/log_csv.hpp"
+#include "rotorbench/log_import.hpp"
 #include "rotorbench/realtime.hpp"
 #include "rotorbench/sim.hpp"
 
@@ -109,8 +110,9 @@ class Workbench {
   void rescanPresets();
 
   // --- a real (or recorded) log: overlay its outputs and replay its inputs ---
-  /// Load a Log CSV v1 file for overlay. Returns "" or the one-line error.
-  std::string loadOverlay(const std::string& path);
+  /// Load a log for overlay: Log CSV v1, or any CSV through a mapping file (log_import.hpp; a
+  /// name under presets/logs/ or a path), whose vehicle preset is then loaded. "" or the error.
+  std::string loadOverlay(const std::string& path, const std::string& mapping = "");
   void clearOverlay();
   /// Replay the overlay's inputs from its first row's state (or trim where the log lacks it).
   std::string startReplay();

@@ -1,5 +1,6 @@
 #include "rotorbench/conventions.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace rb {
@@ -30,7 +31,8 @@ Quat4 rotationToQuat(const Eigen::Matrix3d& R) {
 Eigen::Vector3d quatToEuler321(const Quat4& q) {
   const double q0 = q[0], q1 = q[1], q2 = q[2], q3 = q[3];
   // thesis 000 eq. 1.1 (second block); asin argument clamped only against round-off above 1.
-  const double s = std::fmax(-1.0, std::fmin(1.0, 2.0 * (q0 * q2 - q3 * q1)));
+  // std::clamp, not fmin/fmax: those drop a NaN and would turn a missing attitude into 90 deg.
+  const double s = std::clamp(2.0 * (q0 * q2 - q3 * q1), -1.0, 1.0);
   return Eigen::Vector3d(std::atan2(2.0 * (q0 * q1 + q2 * q3), q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3),
                          std::asin(s),
                          std::atan2(2.0 * (q0 * q3 + q1 * q2), q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3));

@@ -6,7 +6,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <map>
 #include <string>
@@ -78,27 +77,6 @@ std::size_t editDistance(const std::string& a, const std::string& b) {
   return d[b.size()];
 }
 
-// The text cells of one column, by data row: NumericTable keeps numbers only, so the names are
-// read from the file lines the table reports for its rows.
-std::vector<std::string> textColumn(const NumericTable& tbl, const std::string& name) {
-  const int c = tbl.find(name);
-  if (c < 0) throw InputError(tbl.file, tbl.header_line, name, "no such column (have: " + tbl.columnList() + ")");
-  std::ifstream f(tbl.file, std::ios::binary);
-  std::vector<std::string> lines;
-  for (std::string l; std::getline(f, l);) lines.push_back(l);
-  std::vector<std::string> out;
-  for (const long ln : tbl.lines) {
-    const std::string& l = lines[std::size_t(ln - 1)];
-    std::size_t a = 0;
-    for (int k = 0; k < c; ++k) a = l.find(tbl.delimiter, a) + 1;
-    const std::size_t b = std::min(l.find(tbl.delimiter, a), l.size());
-    std::string cell = l.substr(a, b - a);
-    while (!cell.empty() && std::isspace(static_cast<unsigned char>(cell.back()))) cell.pop_back();
-    out.push_back(cell);
-  }
-  return out;
-}
-
 std::vector<Prop> loadDatabase(const std::string& dir) {
   std::vector<std::string> files;
   std::error_code ec;
@@ -112,15 +90,17 @@ std::vector<Prop> loadDatabase(const std::string& dir) {
   std::vector<Prop> props;
   std::map<std::string, std::size_t> index;
   for (const std::string& path : files) {
-    const NumericTable tbl = readNumericCsv(path);
+    CsvReadOptions ro;
+    ro.text_columns = {"PropName", "BladeName"};
+    const NumericTable tbl = readNumericCsv(path, ro);
     const std::vector<double>& D = tbl.require("D");
     const std::vector<double>& P = tbl.require("P");
     const std::vector<double>& J = tbl.require("J");
     const std::vector<double>& N = tbl.require("N");
     const std::vector<double>& CT = tbl.require("CT");
     const std::vector<double>& CP = tbl.require("CP");
-    const std::vector<std::string> names = textColumn(tbl, "PropName");
-    const std::vector<std::string> blades = textColumn(tbl, "BladeName");
+    const std::vector<std::string>& names = tbl.requireText("PropName");
+    const std::vector<std::string>& blades = tbl.requireText("BladeName");
     for (std::size_t i = 0; i < tbl.rows(); ++i) {
       auto [it, fresh] = index.emplace(names[i], props.size());
       if (fresh) props.push_back({names[i], blades[i], D[i], P[i], {}});

@@ -127,24 +127,6 @@ struct StandFile {
   std::vector<double> thrust_N, torque_N_m, throttle, voltage_V;  // empty: no such column
 };
 
-// Index of the column named `given`, else of the first of `automatic`; -1 if none and optional.
-int findColumn(const NumericTable& t, const std::string& given, const std::vector<std::string>& automatic,
-               bool required, const std::string& what) {
-  if (!given.empty()) {
-    const int i = t.find(given);
-    if (i < 0) throw InputError(t.file, t.header_line, given, "no such column (have: " + t.columnList() + ")");
-    return i;
-  }
-  const int i = t.findAny(automatic);
-  if (i < 0 && required) {
-    std::string looked;
-    for (const std::string& n : automatic) looked += (looked.empty() ? "" : ", ") + n;
-    throw InputError(t.file, t.header_line, what,
-                     "no " + what + " column (looked for " + looked + "; have: " + t.columnList() + ")");
-  }
-  return i;
-}
-
 // The row of `units` for a column: the given unit, else the header's bracket, else `fallback`.
 const UnitRow& columnUnit(const NumericTable& t, int col, const std::string& given, const std::string& fallback,
                           const std::vector<UnitRow>& units, const std::string& what) {
@@ -178,7 +160,7 @@ std::string canonicalName(const std::string& header) {
 // was measured and electrical speed when not, else a single rpm / speed / omega column.
 std::vector<int> speedColumns(const NumericTable& t, const StandColumns& c, Findings& notes) {
   std::vector<int> cols;
-  for (const std::string& n : c.speed) cols.push_back(findColumn(t, n, {}, true, "speed"));
+  for (const std::string& n : c.speed) cols.push_back(t.select(n, {}, true, "speed"));
   if (!cols.empty()) return cols;
   for (int k = 1; t.find("rpm" + std::to_string(k)) >= 0; ++k) cols.push_back(t.find("rpm" + std::to_string(k)));
   if (!cols.empty()) return cols;
@@ -191,7 +173,7 @@ std::vector<int> speedColumns(const NumericTable& t, const StandColumns& c, Find
               baseName(t.file));
     return {electrical};
   }
-  return {findColumn(t, "", {"rpm", "speed", "omega", "Motor Electrical Speed"}, true, "rotor speed")};
+  return {t.select("", {"rpm", "speed", "omega", "Motor Electrical Speed"}, true, "rotor speed")};
 }
 
 StandFile loadStandFile(const std::string& path, const StandColumns& c, bool need_thrust, bool need_command,
@@ -215,7 +197,7 @@ StandFile loadStandFile(const std::string& path, const StandColumns& c, bool nee
     throw InputError(path, t.header_line, f.speed_names.front(), "every rotor speed is 0: no speed was measured");
   f.rotors = c.rotors_on_stand > 0 ? c.rotors_on_stand : static_cast<double>(f.speed_names.size());
 
-  const int thrust = findColumn(t, c.thrust, {"thrust", "weight", "force"}, need_thrust, "thrust");
+  const int thrust = t.select(c.thrust, {"thrust", "weight", "force"}, need_thrust, "thrust");
   if (thrust >= 0) {
     f.thrust_name = t.columns[static_cast<std::size_t>(thrust)].name;
     // The Crazyflie stands' bare " weight" column is a scale reading in grams.
@@ -225,13 +207,13 @@ StandFile loadStandFile(const std::string& path, const StandColumns& c, bool nee
     const UnitRow& u = columnUnit(t, thrust, c.thrust_unit, bare_weight ? "g" : "", kForceUnits, "thrust");
     f.thrust_N = scaled(t.requireIndex(thrust), c.reverse_thrust ? -u.factor : u.factor);
   }
-  const int torque = findColumn(t, c.torque, {"torque"}, false, "torque");
+  const int torque = t.select(c.torque, {"torque"}, false, "torque");
   if (torque >= 0) {
     f.torque_name = t.columns[static_cast<std::size_t>(torque)].name;
     const UnitRow& u = columnUnit(t, torque, c.torque_unit, "", kTorqueUnits, "torque");
     f.torque_N_m = scaled(t.requireIndex(torque), u.factor);
   }
-  const int command = findColumn(t, c.command, {"ESC signal", "pwm", "throttle", "command"}, need_command, "command");
+  const int command = t.select(c.command, {"ESC signal", "pwm", "throttle", "command"}, need_command, "command");
   if (command >= 0) {
     f.command_name = t.columns[static_cast<std::size_t>(command)].name;
     const std::string fallback = canonicalName(f.command_name) == "pwm" ? "pwm16" : "";
@@ -247,7 +229,7 @@ StandFile loadStandFile(const std::string& path, const StandColumns& c, bool nee
       f.throttle.push_back(th);
     }
   }
-  const int voltage = findColumn(t, c.voltage, {"vbat", "voltage"}, false, "voltage");
+  const int voltage = t.select(c.voltage, {"vbat", "voltage"}, false, "voltage");
   if (voltage >= 0) {
     const UnitRow& u = columnUnit(t, voltage, "", "V", kVoltageUnits, "voltage");
     f.voltage_V = scaled(t.requireIndex(voltage), u.factor);

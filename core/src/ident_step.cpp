@@ -176,26 +176,6 @@ Fit fitFirstOrder(const std::vector<double>& t, const std::vector<double>& w, co
   return f;
 }
 
-// Column by explicit name, else the first of the usual names.
-int column(const NumericTable& tbl, const std::string& name, const std::vector<std::string>& usual,
-           const std::string& what, bool required) {
-  if (!name.empty()) {
-    const int i = tbl.find(name);
-    if (i < 0)
-      throw InputError(tbl.file, tbl.header_line, name, "no such column (have: " + tbl.columnList() + ")");
-    return i;
-  }
-  const int i = tbl.findAny(usual);
-  if (i < 0 && required) {
-    std::string list;
-    for (const std::string& u : usual) list += (list.empty() ? "" : ", ") + u;
-    throw InputError(tbl.file, tbl.header_line, what,
-                     "no " + what + " column (looked for " + list + "; have: " + tbl.columnList() +
-                         "): name it explicitly");
-  }
-  return i;
-}
-
 double speedFactor(const std::string& file, const std::string& unit) {
   if (unit == "rad/s") return 1.0;
   if (unit == "rpm") return 2.0 * kPi / 60.0;
@@ -243,11 +223,10 @@ Result identifyStepFromTimes(double t0_s, double t63_s) {
 Result identifyStep(const StepOptions& o) {
   const NumericTable tbl = readNumericCsv(o.file);
   const std::string& file = tbl.file;
-  const int ti = column(tbl, o.time_col, {"t", "time", "time_s", "t_s", "timestamp"}, "time", true);
-  const int wi = column(tbl, o.speed_col,
-                        {"w", "omega", "rpm", "speed", "rotor_speed", "motor_speed", "w_rad_s"}, "speed",
-                        true);
-  const int ci = column(tbl, o.command_col, {"command", "cmd", "throttle", "input"}, "command", false);
+  const int ti = tbl.select(o.time_col, {"t", "time", "time_s", "t_s", "timestamp"}, true, "time");
+  const int wi = tbl.select(o.speed_col, {"w", "omega", "rpm", "speed", "rotor_speed", "motor_speed", "w_rad_s"},
+                            true, "speed");
+  const int ci = tbl.select(o.command_col, {"command", "cmd", "throttle", "input"}, false, "command");
   const std::string t_name = tbl.columns[std::size_t(ti)].name;
   const std::string w_name = tbl.columns[std::size_t(wi)].name;
   if (tbl.rows() < kMinRows)

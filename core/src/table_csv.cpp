@@ -69,6 +69,7 @@ NumericTable parse(std::istream& in, const std::string& name, const CsvReadOptio
   long ln = 0;
   bool have_header = false;
   std::size_t ncols = 0;
+  std::vector<bool> keep_text;  // per column
   while (std::getline(in, line)) {
     ++ln;
     if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -92,7 +93,13 @@ NumericTable parse(std::istream& in, const std::string& name, const CsvReadOptio
         names = o.headerless_names;
       }
       ncols = names.size();
-      for (const std::string& n : names) t.columns.push_back(NumericColumn{n, {}, 0, {}, 0});
+      for (const std::string& n : names) t.columns.push_back(NumericColumn{n, {}, 0, {}, 0, {}});
+      keep_text.assign(ncols, false);
+      for (const std::string& n : o.text_columns) {
+        const int c = t.find(n);
+        if (c < 0) throw InputError(name, ln, n, "no such column (have: " + t.columnList() + ")");
+        keep_text[static_cast<std::size_t>(c)] = true;
+      }
       if (o.headerless_names.empty()) continue;  // this line was the header
     }
     std::vector<std::string> cells = split(line, t.delimiter);
@@ -117,6 +124,7 @@ NumericTable parse(std::istream& in, const std::string& name, const CsvReadOptio
         }
       }
       col.values.push_back(v);
+      if (keep_text[c]) col.text.push_back(s);
     }
     t.lines.push_back(ln);
   }
@@ -184,6 +192,31 @@ const std::vector<double>& NumericTable::requireAllowEmpty(const std::string& na
   if (c.first_bad_line != 0)
     throw InputError(file, c.first_bad_line, c.name, "not a finite number: '" + c.first_bad_text + "'");
   return c.values;
+}
+
+const std::vector<std::string>& NumericTable::requireText(const std::string& name) const {
+  const int i = find(name);
+  if (i < 0) throw InputError(file, header_line, name, "no such column (have: " + columnList() + ")");
+  const NumericColumn& c = columns[static_cast<std::size_t>(i)];
+  if (c.text.size() != rows()) throw InputError(file, header_line, name, "column not read as text (a tool's bug)");
+  return c.text;
+}
+
+int NumericTable::select(const std::string& given, const std::vector<std::string>& automatic, bool required,
+                         const std::string& what) const {
+  if (!given.empty()) {
+    const int i = find(given);
+    if (i < 0) throw InputError(file, header_line, given, "no such column (have: " + columnList() + ")");
+    return i;
+  }
+  const int i = findAny(automatic);
+  if (i < 0 && required) {
+    std::string looked;
+    for (const std::string& n : automatic) looked += (looked.empty() ? "" : ", ") + n;
+    throw InputError(file, header_line, what,
+                     "no " + what + " column (looked for " + looked + "; have: " + columnList() + "): name it explicitly");
+  }
+  return i;
 }
 
 const std::vector<double>& NumericTable::requireIncreasing(const std::string& name) const {

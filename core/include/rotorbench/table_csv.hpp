@@ -15,6 +15,7 @@ struct NumericColumn {
   long first_bad_line = 0;     ///< file line of the first non-numeric cell (0: none)
   std::string first_bad_text;  ///< that cell's text
   long first_empty_line = 0;   ///< file line of the first empty cell (0: none)
+  std::vector<std::string> text;  ///< the cells as text, if CsvReadOptions::text_columns names it
 };
 
 struct NumericTable {
@@ -36,6 +37,13 @@ struct NumericTable {
   const std::vector<double>& requireIndex(int index) const;
   /// Like require, but rows with an empty cell are allowed (NaN); non-numbers still fail.
   const std::vector<double>& requireAllowEmpty(const std::string& name) const;
+  /// The cells of a column named in CsvReadOptions::text_columns, as text (trimmed).
+  const std::vector<std::string>& requireText(const std::string& name) const;
+  /// The column a tool reads for `what` ("thrust", "time"): `given` if the user named one
+  /// (InputError if absent), else the first of `automatic` present; -1 if none and !required,
+  /// else InputError on the header line listing what was looked for and what there is.
+  int select(const std::string& given, const std::vector<std::string>& automatic, bool required,
+             const std::string& what) const;
   /// A column of strictly increasing time; else InputError at the first offending line.
   const std::vector<double>& requireIncreasing(const std::string& name) const;
   /// "a, b, c" list of the header, for error messages.
@@ -51,6 +59,8 @@ struct CsvReadOptions {
   std::size_t max_bytes = std::size_t{256} << 20;
   /// Fewest data rows accepted.
   std::size_t min_rows = 1;
+  /// Columns whose cells are also kept as text (names, labels), matched as NumericTable::find.
+  std::vector<std::string> text_columns;
 };
 
 /// Read a CSV (delimiter ',', ';' or tab, detected from the header line). Lines starting with
