@@ -20,6 +20,8 @@ add_library(rotorbench_core
   src/realtime.cpp
   src/table_csv.cpp
   src/identify.cpp
+  src/diag_candidates.cpp
+  src/diag_fit.cpp
   src/log_import.cpp
 )
 # Identification tools (issue 5): one source per tool, added as they are written.

@@ -1,0 +1,230 @@
+// The diagnosis candidate library (diag_candidates.hpp). Each candidate scales or switches one
+// thing in a copy of the nominal vehicle; magnitudes and bounds are chosen per vehicle from its
+// own size (mass, inertia, hover thrust), so the library fits a 35 g Crazyflie and a 3 kg QC730.
+#include "rotorbench/diag_candidates.hpp"
+
+#include <cmath>
+
+namespace rb::diag {
+namespace {
+
+// Rotor speed at hover [rad/s]: m g = n kT w^2.
+double hoverSpeed(const Vehicle& v) {
+  return std::sqrt(v.mass_kg * kGravity_m_s2 / (v.n_rotors * v.prop.kT_N_s2));
+}
+
+// Mean arm length [m].
+double armLength(const Vehicle& v) {
+  double s = 0.0;
+  for (int i = 0; i < v.n_rotors; ++i) s += v.rotors[static_cast<std::size_t>(i)].r_B_m.head<2>().norm();
+  return s / v.n_rotors;
+}
+
+Candidate scaleCandidate(const std::string& name, const std::string& what, const std::string& experiment,
+                         std::function<void(double, Vehicle*)> scale) {
+  Candidate c;
+  c.name = name;
+  c.description = what + " differs from the preset (scale factor)";
+  c.params = {{name + "_scale", "1", 1.0, 0.1, 0.5, 2.0}};
+  c.apply = [scale](const double* x, Vehicle* v) { scale(x[0], v); };
+  c.experiment = experiment;
+  return c;
+}
+
+}  // namespace
+
+std::vector<double> nominalValues(const Candidate& c) {
+  std::vector<double> x;
+  for (const ParamSpec& p : c.params) x.push_back(p.nominal);
+  return x;
+}
+
+std::vector<Candidate> candidateLibrary(const Vehicle& nominal) {
+  std::vector<Candidate> lib;
+  const double w_h = hoverSpeed(nominal);
+  const double arm = armLength(nominal);
+  const double T_h = nominal.mass_kg * kGravity_m_s2 / nominal.n_rotors;  // hover thrust per rotor [N]
+  const Eigen::Vector3d J = nominal.J_B_kg_m2.diagonal();
+
+  // --- parameter errors ---
+  const char* axes[3] = {"x", "y", "z"};
+  for (int a = 0; a < 3; ++a)
+    lib.push_back(scaleCandidate(std::string("inertia_") + axes[a], std::string("J") + axes[a] + axes[a],
+                                 "a bifilar-pendulum measurement of this axis (rotorbench identify bifilar)",
+                                 [a](double s, Vehicle* v) {
+                                   v->J_B_kg_m2(a, a) *= s;
+                                 }));
+  lib.push_back(scaleCandidate("kT", "the thrust coefficient kT",
+                               "a thrust-stand run (rotorbench identify thrust)",
+                               [](double s, Vehicle* v) { v->prop.kT_N_s2 *= s; }));
+  lib.push_back(scaleCandidate("kQ", "the drag-torque coefficient kQ",
+                               "a yaw doublet, or a torque-stand run",
+                               [](double s, Vehicle* v) { v->prop.kQ_N_m_s2 *= s; }));
+  // With a PMSM the body feels the motor's electromagnetic torque, not kQ w^2; kQ acts through
+  // the rotor-speed dynamics, which only a replay from the logged voltages sees.
+  if (nominal.motor.model == MotorModel::Pmsm) lib.back().needs = Needs::Motor;
+  lib.push_back(scaleCandidate("mass", "the mass", "weighing the vehicle as flown",
+                               [](double s, Vehicle* v) { v->mass_kg *= s; }));
+  lib.push_back(scaleCandidate("arm_length", "the arm length (every rotor's distance from the CoG)",
+                               "measuring the rotor positions from the CoG",
+                               [](double s, Vehicle* v) {
+                                 for (int i = 0; i < v->n_rotors; ++i)
+                                   v->rotors[static_cast<std::size_t>(i)].r_B_m.head<2>() *= s;
+                               }));
+  {
+    Candidate c;
+    c.name = "cog_offset";
+    c.description = "the centre of gravity is off the rotors' centre (x, y in body FRD)";
+    c.params = {{"cog_x", "m", 0.0, 0.05 * arm, -0.3 * arm, 0.3 * arm},
+                {"cog_y", "m", 0.0, 0.05 * arm, -0.3 * arm, 0.3 * arm}};
+    c.apply = [](const double* x, Vehicle* v) {
+      // Rotors measured from a CoG at (x, y): every hub moves by -(x, y).
+      for (int i = 0; i < v->n_rotors; ++i) {
+        v->rotors[static_cast<std::size_t>(i)].r_B_m[0] -= x[0];
+        v->rotors[static_cast<std::size_t>(i)].r_B_m[1] -= x[1];
+      }
+    };
+    c.experiment = "a balance test: hang the vehicle from two points and mark the plumb lines";
+    lib.push_back(c);
+  }
+
+  // --- unmodelled effects (each switched on, with its parameters fitted from zero) ---
+  {
+    Candidate c;
+    c.name = "rate_damping";
+    c.description = "linear aerodynamic rate damping -D omega (seed 002 tau_D)";
+    // A damping time constant J / D of 1 s is a strong effect; bounds allow ten times that.
+    c.params = {{"damping_x", "N m s/rad", 0.0, 0.1 * J[0], 0.0, 10.0 * J[0]},
+                {"damping_y", "N m s/rad", 0.0, 0.1 * J[1], 0.0, 10.0 * J[1]},
+                {"damping_z", "N m s/rad", 0.0, 0.1 * J[2], 0.0, 10.0 * J[2]}};
+    c.apply = [](const double* x, Vehicle* v) {
+      v->effects.set(Effect::RateDamping, true);
+      v->effects.rate_damping_N_m_s = Eigen::Vector3d(x[0], x[1], x[2]);
+    };
+    c.experiment = "roll and pitch doublets with the motors' speeds logged";
+    lib.push_back(c);
+  }
+  {
+    Candidate c;
+    c.name = "body_drag";
+    c.description = "quadratic body drag -1/2 rho CdA |v| v per body axis";
+    const double a = std::pow(nominal.mass_kg / 1000.0, 2.0 / 3.0);  // ~ frontal area of a body of that mass [m^2]
+    c.params = {{"cda_x", "m^2", 0.0, 0.1 * a, 0.0, 20.0 * a},
+                {"cda_y", "m^2", 0.0, 0.1 * a, 0.0, 20.0 * a},
+                {"cda_z", "m^2", 0.0, 0.1 * a, 0.0, 20.0 * a}};
+    c.apply = [](const double* x, Vehicle* v) {
+      v->effects.set(Effect::BodyDrag, true);
+      v->effects.body_cda_m2 = Eigen::Vector3d(x[0], x[1], x[2]);
+    };
+    c.experiment = "fast straight legs (several m/s) with the specific force logged";
+    lib.push_back(c);
+  }
+  {
+    Candidate c;
+    c.name = "rotor_drag";
+    c.description = "rotor drag and blade flapping (Hoffmann et al. 2007), proportional to w v_perp";
+    // Rotor drag of a few percent of hover thrust per m/s of in-plane airspeed.
+    const double k = 0.03 * T_h / w_h;
+    c.params = {{"k_drag", "N/((rad/s)(m/s))", 0.0, k, 0.0, 20.0 * k},
+                {"k_flap", "N m/((rad/s)(m/s))", 0.0, 0.1 * k * arm, -20.0 * k * arm, 20.0 * k * arm}};
+    c.apply = [](const double* x, Vehicle* v) {
+      v->effects.set(Effect::RotorDrag, true);
+      v->effects.rotor_drag_k_N_s2 = x[0];
+      v->effects.flap_k_N_m_s2 = x[1];
+    };
+    c.experiment = "forward flight at 2 m/s or more with the specific force logged";
+    lib.push_back(c);
+  }
+  {
+    Candidate c;
+    c.name = "climb_inflow";
+    c.switches_on = !nominal.effects.on(Effect::ClimbInflow);
+    c.description = "thrust change with axial inflow (blade element + momentum), effective pitch";
+    const double p0 = nominal.prop.pitch_m > 0.0 ? nominal.prop.pitch_m : 0.5 * nominal.prop.diameter_m;
+    c.params = {{"pitch", "m", p0, 0.1 * p0, 0.2 * p0, 5.0 * p0}};
+    c.apply = [](const double* x, Vehicle* v) {
+      v->effects.set(Effect::ClimbInflow, true);
+      v->prop.pitch_m = x[0];
+    };
+    c.experiment = "steady climbs and descents at 2-6 m/s (thesis Table 4.2)";
+    lib.push_back(c);
+  }
+  {
+    Candidate c;
+    c.name = "ground_effect";
+    c.switches_on = !nominal.effects.on(Effect::GroundEffect);
+    c.description = "Cheeseman-Bennett thrust increase near the ground";
+    c.params = {};
+    c.apply = [](const double*, Vehicle* v) { v->effects.set(Effect::GroundEffect, true); };
+    c.experiment = "hover at heights of 0.5 to 3 rotor radii above the ground";
+    lib.push_back(c);
+  }
+  {
+    Candidate c;
+    c.name = "gyroscopic";
+    c.switches_on = !nominal.effects.on(Effect::Gyroscopic);
+    c.description = "rotor gyroscopic precession -omega x sum(h_i), rotor inertia fitted";
+    const double jr = nominal.prop.rotor_inertia_kg_m2;
+    c.params = {{"rotor_inertia", "kg m^2", jr, 0.3 * jr, 0.0, 10.0 * jr}};
+    c.apply = [](const double* x, Vehicle* v) {
+      v->effects.set(Effect::Gyroscopic, true);
+      v->prop.rotor_inertia_kg_m2 = std::max(x[0], 1e-12);
+    };
+    c.experiment = "fast yaw rotation combined with roll and pitch rates";
+    lib.push_back(c);
+  }
+  {
+    Candidate c;
+    c.name = "rotor_accel";
+    c.switches_on = !nominal.effects.on(Effect::RotorAccel);
+    c.description = "reaction torque of rotor acceleration -J_r w_dot about each spin axis";
+    c.params = {};
+    c.apply = [](const double*, Vehicle* v) { v->effects.set(Effect::RotorAccel, true); };
+    c.experiment = "yaw doublets with fast collective changes";
+    lib.push_back(c);
+  }
+  {
+    Candidate c;
+    c.name = "motor_lag";
+    c.description = "first-order motor lag between command and rotor speed (seed 001 §3.5)";
+    c.needs = Needs::Motor;
+    const double tau = nominal.motor.tau_up_s > 0.0 ? nominal.motor.tau_up_s : 0.03;
+    c.params = {{"tau", "s", tau, 0.3 * tau, 0.002, 1.0}};
+    c.apply = [](const double* x, Vehicle* v) {
+      if (v->motor.model == MotorModel::FirstOrder) {
+        v->motor.tau_up_s = x[0];
+        v->motor.tau_down_s = x[0];
+      }
+    };
+    c.experiment = "a motor step response on the stand (rotorbench identify step)";
+    if (nominal.motor.model == MotorModel::FirstOrder) lib.push_back(c);
+  }
+  {
+    Candidate c;
+    c.name = "back_emf";
+    c.description = "PMSM back-EMF and resistance differ from the preset (thesis eqs. 1.2-1.5)";
+    c.needs = Needs::Motor;
+    c.params = {{"flux_scale", "1", 1.0, 0.05, 0.5, 2.0}, {"resistance_scale", "1", 1.0, 0.2, 0.2, 5.0}};
+    c.apply = [](const double* x, Vehicle* v) {
+      v->motor.flux_linkage_Wb *= x[0];
+      v->motor.resistance_ohm *= x[1];
+    };
+    c.experiment = "steady speed at several voltages on the stand";
+    if (nominal.motor.model == MotorModel::Pmsm) lib.push_back(c);
+  }
+  {
+    Candidate c;
+    c.name = "latency";
+    c.description = "a delay between the logged rotor speeds and the logged rates (sensor latency)";
+    c.needs = Needs::Timing;
+    c.params = {{"delay", "s", 0.0, 0.005, -0.1, 0.1}};
+    c.apply = [](const double* x, Vehicle* v) {
+      v->effects.sensor_latency_s = x[0];  // read by the replay as the output shift
+    };
+    c.experiment = "a log with both the command and the gyro timestamped by the same clock";
+    lib.push_back(c);
+  }
+  return lib;
+}
+
+}  // namespace rb::diag
