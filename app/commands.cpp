@@ -1,5 +1,6 @@
 #include "commands.hpp"
 
+#include "cmd_diagnose.hpp"
 #include "cmd_log.hpp"
 
 #include <atomic>
@@ -305,6 +306,7 @@ void addCommands(CLI::App& app, Options* o) {
   o->demo->add_option("--out", o->out, "also write the doublet's log here");
   addIdentifyCommand(app);
   addLogCommand(app);
+  addDiagnoseCommands(app);
 }
 
 int dispatch(CLI::App&, const Options& o) {
@@ -315,6 +317,7 @@ int dispatch(CLI::App&, const Options& o) {
   if (o.demo->parsed()) return cmdDemo(o);
   if (identifyParsed()) return cmdIdentify();
   if (logParsed()) return cmdLog();
+  if (diagnoseParsed()) return cmdDiagnose();
   return cmdGui(o);  // no subcommand: the workbench
 }
 

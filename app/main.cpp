@@ -1,4 +1,5 @@
-// rotorbench: command-line entry point. Subcommands: run, trim, batch, list, demo, identify, log, gui.
+// rotorbench: command-line entry point. Subcommands: run, trim, batch, list, demo, identify, log, diagnose,
+// diagnose-bench, gui.
 #include <CLI/CLI.hpp>
 
 #include <cstdio>

@@ -22,6 +22,11 @@ add_library(rotorbench_core
   src/identify.cpp
   src/diag_candidates.cpp
   src/diag_fit.cpp
+  src/diagnose.cpp
+  src/diag_bench.cpp
+  src/diag_metrics.cpp
+  src/diag_report.cpp
+  src/diag_replay.cpp
   src/log_import.cpp
 )
 # Identification tools (issue 5): one source per tool, added as they are written.

@@ -7,7 +7,8 @@ set(ROTORBENCH_TESTS
   test_conventions test_effects test_motor test_model test_integrators test_control test_trim
   test_metrics test_sim test_presets test_vehicle_io test_maneuver test_log_csv test_allocation
   test_cli test_realtime test_table_csv test_identify test_ident_inertia test_ident_stand
-  test_ident_step test_ident_prop test_diag_fit test_diag_candidates test_log_import)
+  test_ident_step test_ident_prop test_diag_fit test_diag_candidates test_diagnose test_diag_metrics test_log_import
+  test_diag_report test_diag_replay)
 foreach(t IN LISTS ROTORBENCH_TESTS)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${t}.cpp)
     add_executable(${t} ${t}.cpp)

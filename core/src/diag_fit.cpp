@@ -16,7 +16,9 @@ std::vector<double> toValues(const std::vector<ParamSpec>& s, const double* x) {
   return v;
 }
 
-// The whole weighted residual vector as one Ceres residual block.
+// The whole weighted residual vector as one Ceres residual block. Forward differences: many
+// candidates start at a lower bound of 0 (an effect switched off), below which the model may
+// not be evaluable.
 struct WeightedResiduals {
   const std::vector<ParamSpec>* specs;
   const ResidualFn* f;
@@ -49,7 +51,7 @@ std::vector<double> huberSqrtWeights(const std::vector<double>& r, double delta)
   const double sigma = std::max(1.4826 * a[a.size() / 2], 1e-300);
   for (std::size_t k = 0; k < r.size(); ++k) {
     const double u = std::fabs(r[k]) / (delta * sigma);
-    w[k] = u <= 1.0 ? 1.0 : std::sqrt(1.0 / u);
+    w[k] = !std::isfinite(u) ? 0.0 : u <= 1.0 ? 1.0 : std::sqrt(1.0 / u);  // a missing sample does not count
   }
   return w;
 }
@@ -78,7 +80,7 @@ FitOutcome fitParameters(const std::vector<ParamSpec>& specs, const ResidualFn& 
     if (!f(toValues(specs, x.data()), &r)) break;
     if (pass > 0) sqrt_w = huberSqrtWeights(r, o.huber_delta);
     ceres::Problem problem;
-    auto* cost = new ceres::DynamicNumericDiffCostFunction<WeightedResiduals, ceres::CENTRAL>(
+    auto* cost = new ceres::DynamicNumericDiffCostFunction<WeightedResiduals, ceres::FORWARD>(
         new WeightedResiduals{&specs, &f, &sqrt_w});
     cost->AddParameterBlock(p);
     cost->SetNumResiduals(static_cast<int>(r0.size()));
@@ -103,22 +105,30 @@ FitOutcome fitParameters(const std::vector<ParamSpec>& specs, const ResidualFn& 
   }
   // Cost of nominal and optimum under the final weights, so both are comparable.
   std::vector<double> r;
-  f(toValues(specs, x.data()), &r);
+  if (!f(toValues(specs, x.data()), &r) || r.size() != r0.size()) {
+    out.ok = false;
+    out.message = "the model cannot be evaluated at the fitted parameters";
+    return out;
+  }
   out.cost_nominal = halfSumSq(r0, sqrt_w);
   out.cost = halfSumSq(r, sqrt_w);
   out.value = toValues(specs, x.data());
   // Covariance from a central-difference Jacobian in x, then scaled to SI.
   const std::size_t n = r.size();
-  Eigen::MatrixXd Jx(static_cast<long>(n), p);
+  Eigen::MatrixXd Jx = Eigen::MatrixXd::Zero(static_cast<long>(n), p);
   for (int i = 0; i < p; ++i) {
     const double h = 1e-3;
     std::vector<double> xp = x, xm = x, rp, rm;
     xp[static_cast<std::size_t>(i)] += h;
     xm[static_cast<std::size_t>(i)] -= h;
-    f(toValues(specs, xp.data()), &rp);
-    f(toValues(specs, xm.data()), &rm);
-    for (std::size_t k = 0; k < n; ++k) {
-      const double d = (std::isfinite(rp[k]) && std::isfinite(rm[k])) ? (rp[k] - rm[k]) / (2.0 * h) : 0.0;
+    // A side the model cannot evaluate (e.g. past a physical limit) gives a one-sided difference.
+    const bool okp = f(toValues(specs, xp.data()), &rp) && rp.size() == n;
+    const bool okm = f(toValues(specs, xm.data()), &rm) && rm.size() == n;
+    if (!okp) rp = r;
+    if (!okm) rm = r;
+    const double span = (okp ? h : 0.0) + (okm ? h : 0.0);
+    for (std::size_t k = 0; k < n && span > 0.0; ++k) {
+      const double d = (std::isfinite(rp[k]) && std::isfinite(rm[k])) ? (rp[k] - rm[k]) / span : 0.0;
       Jx(static_cast<long>(k), i) = sqrt_w[k] * d;
     }
   }

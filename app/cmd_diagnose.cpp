@@ -1,0 +1,102 @@
+// `rotorbench diagnose`: where the model departs from real logs, which candidate effect causes
+// it, and how far the gap shrinks on held-out data; `rotorbench diagnose-bench`: the same on
+// synthetic logs with a hidden effect per case, scored.
+#include "cmd_diagnose.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "rotorbench/diag_bench.hpp"
+#include "rotorbench/diag_report.hpp"
+#include "rotorbench/diagnose.hpp"
+
+namespace rbapp {
+namespace {
+
+struct Args {
+  CLI::App *diagnose = nullptr, *bench = nullptr;
+  rb::diag::DiagnoseOptions o;
+  std::string report, json;
+  rb::diag::BenchOptions b;
+};
+Args g;  // CLI11 binds to addresses that outlive parsing
+
+void printGap(const rb::diag::ChannelGap& c, bool after) {
+  const rb::diag::GapMetrics& m = after ? c.after : c.before;
+  std::printf("  %-6s %-8s rmse %10.4g  nrmse %6.3f  fit %6.1f %%  U %5.3f (bias %.2f var %.2f cov %.2f)  zero %9.4g  mean %9.4g  noise %9.4g\n",
+              c.channel.c_str(), c.unit.c_str(), m.rmse, m.nrmse, m.fit_pct, m.theil_u, m.theil_bias, m.theil_variance,
+              m.theil_covariance, m.rmse_zero, m.rmse_mean, m.noise_floor);
+}
+
+int runDiagnose() {
+  const auto t0 = std::chrono::steady_clock::now();
+  g.o.progress = [t0](const std::string& s) {
+    std::printf("[%6.2f s] %s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), s.c_str());
+    std::fflush(stdout);
+  };
+  const rb::diag::DiagnosisResult r = rb::diag::diagnose(g.o);
+  std::printf("\nsplit: %s\nmethod: %s\n\nwhere: held-out gap of the nominal model (nrmse = rmse / std of the measured signal)\n",
+              r.split.c_str(), r.method.c_str());
+  for (const rb::diag::ChannelGap& c : r.nominal) printGap(c, false);
+  std::printf("  dominant channel: %s\n  worst windows:", r.dominant_channel.c_str());
+  for (const rb::diag::SliceGap& s : r.worst_windows) std::printf("  %s (rmse %.3g)", s.label.c_str(), s.rmse);
+  std::printf("\n\nwhich: candidates, best first (held-out gap change of the dominant channel)\n");
+  for (const rb::diag::CandidateResult& c : r.ranked) {
+    std::printf("  %-14s %-17s %+7.1f %%  %s\n", c.name.c_str(), rb::diag::toString(c.verdict), -c.heldout_reduction_pct,
+                c.reason.c_str());
+    for (const rb::diag::ParamEstimate& p : c.params)
+      std::printf("      %-16s %12.5g  (95 %% CI %.4g .. %.4g, nominal %.4g) %s%s\n", p.name.c_str(), p.value, p.ci_lo, p.ci_hi,
+                  p.nominal, p.unit.c_str(), p.at_bound ? "  AT BOUND" : "");
+    for (const std::string& k : c.correlated) std::printf("      correlated: %s\n", k.c_str());
+  }
+  std::printf("\nhow far (held-out, with %s):\n", r.combination.empty() ? "no addition" : "the combination");
+  for (const rb::diag::ChannelGap& c : r.combined)
+    std::printf("  %-6s rmse %10.4g -> %10.4g  (%s of the gap above the noise floor closed)\n", c.channel.c_str(),
+                c.before.rmse, c.after.rmse, std::isfinite(c.closed_pct) ? (std::to_string(std::lround(c.closed_pct)) + " %").c_str() : "n/a");
+  std::printf("\nanswer: %s\n(%.2f s)\n", r.summary.c_str(), r.seconds);
+  if (!g.report.empty() || !g.json.empty()) {
+    rb::diag::writeReport(r, g.report, g.json);
+    if (!g.report.empty()) std::printf("report: %s\n", g.report.c_str());
+    if (!g.json.empty()) std::printf("json: %s\n", g.json.c_str());
+  }
+  return 0;
+}
+
+int runBench() {
+  g.b.progress = [](const std::string& s) {
+    std::printf("%s\n", s.c_str());
+    std::fflush(stdout);
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  const rb::diag::BenchResult r = rb::diag::runDiagnoseBench(g.b);
+  std::printf("\n%s(%.1f s)\n", r.table().c_str(), std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  const bool pass = r.top1_pct >= 90.0 && r.median_shrink_pct >= 70.0 && r.false_positives == 0 && r.outside_unexplained;
+  return pass ? 0 : 1;
+}
+
+}  // namespace
+
+void addDiagnoseCommands(CLI::App& app) {
+  g.diagnose = app.add_subcommand("diagnose", "sim-to-real gap: where, which effect, how far it shrinks on held-out data");
+  g.diagnose->add_option("--vehicle", g.o.vehicle, "nominal vehicle preset")->required();
+  g.diagnose->add_option("--fragment", g.o.fragments, "merge a preset fragment over the vehicle (repeatable)");
+  g.diagnose->add_option("--log", g.o.logs, "training log (repeatable)")->required();
+  g.diagnose->add_option("--holdout", g.o.holdout, "held-out log (repeatable); without: --split by time");
+  g.diagnose->add_option("--split", g.o.split, "share of each log that trains when no --holdout")->capture_default_str();
+  g.diagnose->add_option("--mapping", g.o.mapping, "read the logs through this mapping (presets/logs/NAME or a file)");
+  g.diagnose->add_option("--window", g.o.window_s, "output-error window [s]")->capture_default_str();
+  g.diagnose->add_option("--smoothing", g.o.smoothing_s, "differentiation window [s]")->capture_default_str();
+  g.diagnose->add_option("--report", g.report, "write the self-contained HTML report here");
+  g.diagnose->add_option("--json", g.json, "write the JSON result here (schema in the README)");
+  g.bench = app.add_subcommand("diagnose-bench", "score the diagnosis on synthetic logs with one hidden effect each");
+  g.bench->add_option("--vehicle", g.b.vehicle, "vehicle preset")->capture_default_str();
+  g.bench->add_option("--seed", g.b.seed, "random seed")->capture_default_str();
+  g.bench->add_flag("--small", g.b.small, "the CI subset of cases");
+}
+
+bool diagnoseParsed() { return (g.diagnose && g.diagnose->parsed()) || (g.bench && g.bench->parsed()); }
+
+int cmdDiagnose() { return g.bench->parsed() ? runBench() : runDiagnose(); }
+
+}  // namespace rbapp

@@ -1,0 +1,11 @@
+#pragma once
+// `rotorbench diagnose` and `rotorbench diagnose-bench` (issue 4).
+#include <CLI/CLI.hpp>
+
+namespace rbapp {
+
+void addDiagnoseCommands(CLI::App& app);
+bool diagnoseParsed();
+int cmdDiagnose();
+
+}  // namespace rbapp

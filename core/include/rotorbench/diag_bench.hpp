@@ -1,0 +1,40 @@
+#pragma once
+// The withheld-effect check of the diagnosis (issue 4 §7): synthetic "real" logs flown
+// closed-loop by the engine with one hidden effect per case, realistic imperfections (gyro noise
+// and bias, rotor-speed quantisation, time jitter, 5-10 % variation of the hidden effect's size),
+// then diagnosed from the log and the nominal vehicle only. Seeded and deterministic.
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace rb::diag {
+
+struct BenchOptions {
+  std::string vehicle = "enroute_qc730";
+  unsigned seed = 1;
+  bool small = false;  ///< the CI subset: a few cases
+  std::function<void(const std::string&)> progress;
+};
+
+struct BenchCaseResult {
+  std::string name;      ///< "inertia_x x1.15", "none (seed 2)", "outside: 3 Hz roll torque"
+  std::string expected;  ///< candidate name, "" for no effect, "unexplained" for outside the library
+  std::string got;       ///< top effect ("" = no candidate explains the gap)
+  bool correct = false;
+  double shrink_pct = 0.0;  ///< held-out gap of the dominant channel closed by the top effect
+  std::string dominant;
+  double seconds = 0.0;
+};
+
+struct BenchResult {
+  std::vector<BenchCaseResult> cases;
+  double top1_pct = 0.0;           ///< of the cases with a library effect
+  double median_shrink_pct = 0.0;  ///< over the cases with a library effect
+  int false_positives = 0;         ///< no-effect cases where an effect was named
+  bool outside_unexplained = false;
+  std::string table() const;       ///< for the terminal
+};
+
+BenchResult runDiagnoseBench(const BenchOptions& o);
+
+}  // namespace rb::diag

@@ -1,0 +1,191 @@
+// diagnose-bench (diag_bench.hpp).
+#include "rotorbench/diag_bench.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "rotorbench/diag_candidates.hpp"
+#include "rotorbench/diagnose.hpp"
+#include "rotorbench/log_csv.hpp"
+#include "rotorbench/maneuver.hpp"
+#include "rotorbench/sim.hpp"
+#include "rotorbench/vehicle_io.hpp"
+
+namespace rb::diag {
+namespace {
+
+constexpr double kLogRate_Hz = 500.0;
+
+struct Imperfections {
+  double gyro_noise_rad_s = 0.004, gyro_bias_rad_s = 0.002;
+  double accel_noise_m_s2 = 0.05;
+  double speed_quantum_rad_s = 0.5;  // rotor-speed telemetry resolution
+  double jitter_s = 1e-4;            // logger timestamp jitter
+};
+
+// Fly a maneuver with the truth vehicle and log it as a real logger would.
+LogData fly(const Vehicle& truth, const std::string& maneuver, std::mt19937* rng, const Imperfections& im,
+            double outside_torque_N_m) {
+  Simulation sim;
+  RunOptions ro;
+  ro.log_rate_Hz = kLogRate_Hz;
+  const std::string err = sim.init(truth, loadManeuver(maneuver), ro);
+  if (!err.empty()) throw std::runtime_error("diagnose-bench: " + maneuver + ": " + err);
+  const int n = truth.n_rotors;
+  LogData d;
+  d.file = "synthetic " + maneuver;
+  std::vector<std::string> cols = {"t", "p", "q", "r", "qw", "qx", "qy", "qz", "vx", "vy", "vz", "z", "ax", "ay", "az"};
+  const std::string up = truth.motor.input == InputKind::Voltage ? "u" : "thr";
+  for (int i = 1; i <= n; ++i) cols.push_back(up + std::to_string(i)), cols.push_back("w" + std::to_string(i));
+  d.columns = cols;
+  std::normal_distribution<double> g(0.0, 1.0);
+  const Eigen::Vector3d bias(im.gyro_bias_rad_s * g(*rng), im.gyro_bias_rad_s * g(*rng), im.gyro_bias_rad_s * g(*rng));
+  const long every = std::max(1L, std::lround(1.0 / (kLogRate_Hz * ro.dt_s)));
+  const double J_x = truth.J_B_kg_m2(0, 0);
+  const auto push = [&](const LogRow& r) {
+    // Outside the library: a 3 Hz roll torque of amplitude A (say a swinging payload) seen in the
+    // rates as its integral A / (J 2 pi f) sin, which no candidate's physics produces.
+    const double f = 3.0;
+    const double dp = outside_torque_N_m / (J_x * 2.0 * 3.14159265358979 * f) * std::sin(2.0 * 3.14159265358979 * f * r.t_s);
+    d.data["t"].push_back(r.t_s + im.jitter_s * g(*rng));
+    for (int a = 0; a < 3; ++a)
+      d.data[std::string(1, "pqr"[a])].push_back(r.omega_B_rad_s[a] + (a == 0 ? dp : 0.0) + bias[a] + im.gyro_noise_rad_s * g(*rng));
+    const char* qn[4] = {"qw", "qx", "qy", "qz"};
+    for (int a = 0; a < 4; ++a) d.data[qn[a]].push_back(r.q_WB[a]);
+    d.data["vx"].push_back(r.v_W_m_s[0]);
+    d.data["vy"].push_back(r.v_W_m_s[1]);
+    d.data["vz"].push_back(r.v_W_m_s[2]);
+    d.data["z"].push_back(r.p_W_m[2]);
+    const char* an[3] = {"ax", "ay", "az"};
+    for (int a = 0; a < 3; ++a) d.data[an[a]].push_back(r.specific_force_B[a] + im.accel_noise_m_s2 * g(*rng));
+    for (int i = 0; i < n; ++i) {
+      d.data[up + std::to_string(i + 1)].push_back(r.u[i]);
+      d.data["w" + std::to_string(i + 1)].push_back(im.speed_quantum_rad_s * std::round(r.w_rad_s[i] / im.speed_quantum_rad_s));
+    }
+  };
+  push(sim.sample());
+  long k = 0;
+  while (sim.step())
+    if (++k % every == 0) push(sim.sample());
+  if (sim.diverged()) throw std::runtime_error("diagnose-bench: " + maneuver + " diverged: " + sim.reason());
+  d.rows = d.data["t"].size();
+  // Jitter must not reorder samples.
+  std::vector<double>& t = d.data["t"];
+  for (std::size_t i = 1; i < t.size(); ++i) t[i] = std::max(t[i], t[i - 1] + 1e-6);
+  return d;
+}
+
+struct Case {
+  std::string name, expected;
+  std::string candidate;  // library candidate that makes the truth ("" none)
+  std::vector<double> offset_scales;  // truth = nominal + offset * scale, per parameter
+  double outside_torque_frac = 0.0;   // of the hover roll-torque authority
+};
+
+std::vector<Case> cases(bool small) {
+  std::vector<Case> c = {
+      {"inertia_x x1.2", "inertia_x", "inertia_x", {2.0}},
+      {"rate_damping", "rate_damping", "rate_damping", {3.0, 3.0, 3.0}},
+      {"no effect (1)", "", "", {}},
+      {"outside: 3 Hz roll torque", "unexplained", "", {}, 0.05},
+  };
+  if (small) return c;
+  const std::vector<Case> more = {
+      // (qc730: Ixx + Iyy = 0.166 only just exceeds Izz = 0.154, so Iyy may not shrink nor Izz grow much)
+      {"inertia_y x1.2", "inertia_y", "inertia_y", {2.0}},
+      {"inertia_z x0.8", "inertia_z", "inertia_z", {-2.0}},
+      {"kT x0.9", "kT", "kT", {-1.0}},
+      {"mass x1.1", "mass", "mass", {1.0}},
+      {"arm_length x0.9", "arm_length", "arm_length", {-1.0}},
+      {"cog_offset", "cog_offset", "cog_offset", {2.0, -1.5}},
+      {"rotor_drag", "rotor_drag", "rotor_drag", {3.0, 0.0}},
+      {"body_drag", "body_drag", "body_drag", {5.0, 5.0, 5.0}},
+      {"gyroscopic x3", "gyroscopic", "gyroscopic", {6.0}},
+      {"latency 10 ms", "latency", "latency", {2.0}},
+      {"no effect (2)", "", "", {}},
+      {"no effect (3)", "", "", {}},
+  };
+  c.insert(c.end(), more.begin(), more.end());
+  return c;
+}
+
+}  // namespace
+
+std::string BenchResult::table() const {
+  std::string s;
+  char b[256];
+  std::snprintf(b, sizeof b, "%-28s %-14s %-14s %-7s %8s  %s\n", "case", "expected", "named", "ok", "shrink", "dominant");
+  s += b;
+  for (const BenchCaseResult& c : cases) {
+    std::snprintf(b, sizeof b, "%-28s %-14s %-14s %-7s %7.0f%%  %s\n", c.name.c_str(),
+                  c.expected.empty() ? "(none)" : c.expected.c_str(), c.got.empty() ? "(none)" : c.got.c_str(),
+                  c.correct ? "yes" : "NO", c.shrink_pct, c.dominant.c_str());
+    s += b;
+  }
+  std::snprintf(b, sizeof b, "top-1 %.0f %% (target >= 90), median shrink %.0f %% (target >= 70), false positives %d (target 0), outside case %s\n",
+                top1_pct, median_shrink_pct, false_positives, outside_unexplained ? "unexplained (ok)" : "ATTRIBUTED");
+  return s + b;
+}
+
+BenchResult runDiagnoseBench(const BenchOptions& o) {
+  const Vehicle nominal = loadVehicle(o.vehicle);
+  const std::vector<Candidate> lib = candidateLibrary(nominal);
+  BenchResult br;
+  std::vector<double> shrinks;
+  int with_effect = 0, right = 0;
+  unsigned k = 0;
+  for (const Case& cs : cases(o.small)) {
+    const auto t0 = std::chrono::steady_clock::now();
+    std::mt19937 rng(o.seed * 7919u + k++);
+    std::uniform_real_distribution<double> vary(0.9, 1.1);  // 5-10 % variation of the effect's size
+    Vehicle truth = nominal;
+    if (!cs.candidate.empty()) {
+      const Candidate* c = nullptr;
+      for (const Candidate& x : lib)
+        if (x.name == cs.candidate) c = &x;
+      if (!c) throw std::runtime_error("diagnose-bench: no candidate " + cs.candidate + " for " + o.vehicle);
+      std::vector<double> v = nominalValues(*c);
+      const double f = vary(rng);
+      for (std::size_t i = 0; i < v.size() && i < cs.offset_scales.size(); ++i)
+        v[i] = std::clamp(v[i] + f * cs.offset_scales[i] * c->params[i].scale, c->params[i].lower, c->params[i].upper);
+      c->apply(v.data(), &truth);
+    }
+    const double torque = cs.outside_torque_frac * nominal.mass_kg * kGravity_m_s2 * nominal.rotors[0].r_B_m.head<2>().norm();
+    LogSet set;
+    const Imperfections im;
+    for (const char* m : {"roll_chirp", "pitch_chirp", "yaw_doublet_cl"}) set.train.push_back(fly(truth, m, &rng, im, torque));
+    for (const char* m : {"roll_doublet_cl", "pitch_doublet_cl"}) set.holdout.push_back(fly(truth, m, &rng, im, torque));
+    set.split = "by maneuver: chirps and a yaw doublet train, roll and pitch doublets are held out";
+    DiagnoseOptions dopt;
+    const DiagnosisResult r = diagnoseData(nominal, set, dopt);
+    BenchCaseResult c;
+    c.name = cs.name;
+    c.expected = cs.expected;
+    c.got = r.top_effect;
+    c.dominant = r.dominant_channel;
+    c.correct = cs.expected == "unexplained" ? r.top_effect.empty() : r.top_effect == cs.expected;
+    for (const CandidateResult& cr : r.ranked)
+      if (cr.name == r.top_effect) c.shrink_pct = cr.heldout_reduction_pct;
+    c.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!cs.expected.empty() && cs.expected != "unexplained") {
+      ++with_effect;
+      right += c.correct;
+      shrinks.push_back(c.correct ? c.shrink_pct : 0.0);
+    }
+    if (cs.expected.empty() && !r.top_effect.empty()) ++br.false_positives;
+    if (cs.expected == "unexplained") br.outside_unexplained = r.top_effect.empty();
+    if (o.progress) o.progress(c.name + ": named " + (c.got.empty() ? "(none)" : c.got) + (c.correct ? " (ok)" : " (WRONG)"));
+    br.cases.push_back(c);
+  }
+  br.top1_pct = with_effect ? 100.0 * right / with_effect : 0.0;
+  if (!shrinks.empty()) {
+    std::sort(shrinks.begin(), shrinks.end());
+    br.median_shrink_pct = shrinks[shrinks.size() / 2];
+  }
+  return br;
+}
+
+}  // namespace rb::diag

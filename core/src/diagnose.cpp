@@ -1,0 +1,505 @@
+// The sim-to-real gap diagnosis (diagnose.hpp).
+#include "rotorbench/diagnose.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+
+#include "rotorbench/diag_candidates.hpp"
+#include "rotorbench/diag_fit.hpp"
+#include "rotorbench/diag_metrics.hpp"
+#include "rotorbench/diag_replay.hpp"
+#include "rotorbench/io_error.hpp"
+#include "rotorbench/log_import.hpp"
+#include "rotorbench/model.hpp"
+#include "rotorbench/vehicle_io.hpp"
+
+namespace rb::diag {
+
+LogData sliceRows(const LogData& d, std::size_t first, std::size_t last) {
+  LogData s;
+  s.file = d.file;
+  s.meta = d.meta;
+  s.columns = d.columns;
+  s.ignored_columns = d.ignored_columns;
+  last = std::min(last, d.rows);
+  first = std::min(first, last);
+  for (const auto& [name, v] : d.data)
+    s.data[name] = std::vector<double>(v.begin() + static_cast<long>(first), v.begin() + static_cast<long>(last));
+  s.rows = last - first;
+  return s;
+}
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// Every `stride`-th row: the fits see the whole flight at a bounded cost.
+LogData thin(const LogData& d, std::size_t stride) {
+  if (stride <= 1) return d;
+  LogData s = sliceRows(d, 0, 0);
+  for (const auto& [name, v] : d.data) {
+    std::vector<double>& o = s.data[name];
+    for (std::size_t k = 0; k < v.size(); k += stride) o.push_back(v[k]);
+  }
+  s.rows = (d.rows + stride - 1) / stride;
+  return s;
+}
+
+const char* unitOf(const std::string& c) {
+  if (c == "pdot" || c == "qdot" || c == "rdot") return "rad/s^2";
+  if (c == "ax" || c == "ay" || c == "az") return "m/s^2";
+  if (c == "p" || c == "q" || c == "r" || c[0] == 'w') return "rad/s";
+  if (c == "phi" || c == "theta" || c == "psi") return "rad";
+  if (c == "vz") return "m/s";
+  return "";
+}
+
+// The channels a candidate group is judged on.
+std::vector<std::string> channelsOf(Needs n, const Prediction& sample, int n_rotors) {
+  std::vector<std::string> out;
+  if (n == Needs::Motor) {
+    for (int i = 1; i <= n_rotors; ++i) out.push_back("w" + std::to_string(i));
+  } else {
+    for (const char* c : {"pdot", "qdot", "rdot", "ax", "ay", "az"})
+      if (sample.measured.count(c) && sample.predicted.count(c)) out.push_back(c);
+  }
+  return out;
+}
+
+// Noise floor of an equation-error channel: the raw sensor's noise (high-order differences of
+// the logged p, q, r or ax, ay, az) through the replay's local quadratic fit over N = W / h
+// samples. Value weights of a centred quadratic fit have sum of squares about 9 / (4 N); slope
+// weights k / (h sum k^2) have 12 / (h^2 N (N^2 - 1)).
+double equationErrorNoise(const LogData& raw, const std::string& c, double smoothing_s) {
+  const bool deriv = c == "pdot" || c == "qdot" || c == "rdot";
+  const std::string col = deriv ? c.substr(0, 1) : c;
+  if (!raw.has(col) || !raw.has("t") || raw.rows < 16) return NAN;
+  const std::vector<double>& t = raw.col("t");
+  const double h = (t.back() - t.front()) / static_cast<double>(raw.rows - 1);
+  const double n = std::max(3.0, smoothing_s / h);
+  const double gain = deriv ? std::sqrt(12.0 / (h * h * n * (n * n - 1.0))) : std::sqrt(9.0 / (4.0 * n));
+  return noiseFloor(t, raw.col(col)) * gain;
+}
+
+// Gap of one channel over several logs: samples pooled, noise floor RMS-averaged over the logs.
+// `raws` (same order as ps) are the logs of equation-error predictions; empty for output error.
+GapMetrics pooledGap(const std::vector<Prediction>& ps, const std::string& c,
+                     const std::vector<LogData>* raws = nullptr, double smoothing_s = 0.0) {
+  std::vector<double> m, p;
+  double noise2 = 0.0;
+  int logs = 0;
+  for (std::size_t i = 0; i < ps.size(); ++i) {
+    const Prediction& pr = ps[i];
+    const auto im = pr.measured.find(c);
+    const auto ip = pr.predicted.find(c);
+    if (im == pr.measured.end() || ip == pr.predicted.end()) continue;
+    m.insert(m.end(), im->second.begin(), im->second.end());
+    p.insert(p.end(), ip->second.begin(), ip->second.end());
+    const double nf = raws ? equationErrorNoise((*raws)[i], c, smoothing_s) : noiseFloor(pr.t_s, im->second);
+    if (std::isfinite(nf)) noise2 += nf * nf, ++logs;
+  }
+  return gapMetrics(m, p, logs ? std::sqrt(noise2 / logs) : 0.0);
+}
+
+ChannelGap channelGap(const std::string& c, const GapMetrics& before, const GapMetrics& after) {
+  ChannelGap g;
+  g.channel = c;
+  g.unit = unitOf(c);
+  g.before = before;
+  g.after = after;
+  const double reducible = before.rmse - before.noise_floor;
+  g.closed_pct = reducible > 0.05 * before.rmse ? 100.0 * (before.rmse - after.rmse) / reducible : NAN;
+  return g;
+}
+
+// Replays of a set of logs, prepared once for a vehicle's rotor count.
+struct EqSet {
+  std::vector<std::unique_ptr<EquationErrorReplay>> replays;
+  EqSet(const std::vector<LogData>& logs, int n_rotors, double smoothing_s, double offset_s) {
+    EquationErrorOptions o;
+    o.smoothing_s = smoothing_s;
+    o.time_offset_s = offset_s;
+    for (const LogData& d : logs) replays.push_back(std::make_unique<EquationErrorReplay>(d, n_rotors, o));
+  }
+  bool evaluate(const Vehicle& v, std::vector<Prediction>* out) {
+    Model m;
+    if (!m.init(v).empty() || !validate(v).empty()) return false;
+    out->resize(replays.size());
+    for (std::size_t i = 0; i < replays.size(); ++i) replays[i]->evaluate(m, &(*out)[i]);
+    return true;
+  }
+};
+
+struct Context {
+  const Vehicle& nominal;
+  const DiagnoseOptions& o;
+  std::vector<LogData> train_fit;  // thinned
+  const std::vector<LogData>& holdout;
+  int n_rotors;
+  EqSet train_eq, hold_eq;
+  std::vector<Prediction> train_nominal, hold_nominal;
+  std::map<std::string, double> sigma;  // per channel: std of the measured training signal
+  std::string dominant;
+  Context(const Vehicle& v, const DiagnoseOptions& opt, std::vector<LogData> tf, const std::vector<LogData>& h)
+      : nominal(v), o(opt), train_fit(std::move(tf)), holdout(h), n_rotors(v.n_rotors),
+        train_eq(train_fit, v.n_rotors, opt.smoothing_s, 0.0), hold_eq(h, v.n_rotors, opt.smoothing_s, 0.0) {}
+
+  void say(const std::string& s) const {
+    if (o.progress) o.progress(s);
+  }
+
+  // Normalised residuals of predictions on `channels`, appended.
+  void residuals(const std::vector<Prediction>& ps, const std::vector<std::string>& channels,
+                 std::vector<double>* r) const {
+    for (const Prediction& p : ps)
+      for (const std::string& c : channels) {
+        const auto im = p.measured.find(c);
+        const auto ip = p.predicted.find(c);
+        if (im == p.measured.end() || ip == p.predicted.end()) continue;
+        const double s = sigma.at(c);
+        for (std::size_t k = 0; k < im->second.size(); ++k) r->push_back((ip->second[k] - im->second[k]) / s);
+      }
+  }
+
+  // Predictions of a candidate's vehicle on a set of logs (by the replay its group needs).
+  bool predict(const Candidate& c, const std::vector<double>& value, bool on_holdout, std::vector<Prediction>* out) {
+    Vehicle v = nominal;
+    c.apply(value.data(), &v);
+    if (c.needs == Needs::Motor) {
+      Model m;
+      if (!m.init(v).empty()) return false;
+      OutputErrorOptions oe;
+      oe.window_s = o.window_s;
+      oe.drive = Drive::Inputs;
+      const std::vector<LogData>& logs = on_holdout ? holdout : train_fit;
+      out->clear();
+      try {
+        for (const LogData& d : logs) out->push_back(outputError(v, d, oe));
+      } catch (const InputError&) {
+        return false;
+      }
+      return true;
+    }
+    if (c.needs == Needs::Timing) {
+      EqSet shifted(on_holdout ? holdout : train_fit, n_rotors, o.smoothing_s, v.effects.sensor_latency_s);
+      return shifted.evaluate(nominal, out);
+    }
+    return (on_holdout ? hold_eq : train_eq).evaluate(v, out);
+  }
+};
+
+double bic(double cost, std::size_t n, std::size_t k) {
+  const double rss = std::max(2.0 * cost, 1e-300);
+  return static_cast<double>(n) * std::log(rss / static_cast<double>(n)) + static_cast<double>(k) * std::log(static_cast<double>(n));
+}
+
+std::string fmt(const char* f, double x) {
+  char b[64];
+  std::snprintf(b, sizeof b, f, x);
+  return b;
+}
+
+CandidateResult evaluateCandidate(Context& ctx, const Candidate& c) {
+  CandidateResult cr;
+  cr.name = c.name;
+  cr.description = c.description;
+  const std::vector<std::string> chans = channelsOf(c.needs, ctx.hold_nominal.empty() ? Prediction{} : ctx.hold_nominal[0], ctx.n_rotors);
+  std::vector<Prediction> nominal_train, nominal_hold;
+  const std::vector<double> x0 = nominalValues(c);
+  // The nominal predictions of the candidate's own replay (for Motor: output error).
+  if (c.needs == Needs::Motor) {
+    Candidate plain = c;
+    plain.apply = [](const double*, Vehicle*) {};
+    if (!ctx.predict(plain, x0, false, &nominal_train) || !ctx.predict(plain, x0, true, &nominal_hold)) {
+      cr.verdict = Verdict::NotIdentifiable;
+      cr.reason = "the logs lack the inputs or rotor speeds a motor replay needs; " + c.experiment;
+      return cr;
+    }
+    for (const std::string& ch : chans) {
+      double s2 = 0.0, m = 0.0;
+      std::size_t n = 0;
+      for (const Prediction& p : nominal_train)
+        for (const double x : p.measured.at(ch))
+          if (std::isfinite(x)) m += x, s2 += x * x, ++n;
+      const double mean = n ? m / n : 0.0;
+      ctx.sigma[ch] = n > 1 ? std::max(1e-9, std::sqrt(std::max(0.0, s2 / n - mean * mean))) : 1.0;
+    }
+  } else {
+    nominal_hold = ctx.hold_nominal;
+  }
+  const ResidualFn f = [&](const std::vector<double>& value, std::vector<double>* r) {
+    std::vector<Prediction> ps;
+    if (!ctx.predict(c, value, false, &ps)) return false;
+    r->clear();
+    ctx.residuals(ps, chans, r);
+    return true;
+  };
+  FitOptions fo;
+  fo.max_iterations = 15;
+  fo.reweight_passes = 1;
+  const FitOutcome fit = fitParameters(c.params, f, fo);
+  if (!fit.ok) {
+    cr.verdict = Verdict::NotIdentifiable;
+    cr.reason = "fit failed: " + fit.message;
+    return cr;
+  }
+  cr.train_cost_before = fit.cost_nominal;
+  cr.train_cost_after = fit.cost;
+  cr.bic = bic(fit.cost, fit.residuals, c.params.size());
+  bool significant = c.params.empty();
+  double worst_rel_sigma = 0.0;
+  for (std::size_t i = 0; i < c.params.size(); ++i) {
+    const ParamSpec& s = c.params[i];
+    ParamEstimate pe;
+    pe.name = s.name;
+    pe.unit = s.unit;
+    pe.nominal = s.nominal;
+    pe.value = fit.value[i];
+    pe.sigma = fit.sigma[i];
+    pe.ci_lo = pe.value - 1.96 * pe.sigma;
+    pe.ci_hi = pe.value + 1.96 * pe.sigma;
+    pe.lower = s.lower;
+    pe.upper = s.upper;
+    pe.at_bound = fit.at_bound[i];
+    if (std::fabs(pe.value - pe.nominal) > 3.0 * pe.sigma && !pe.at_bound) significant = true;
+    worst_rel_sigma = std::max(worst_rel_sigma, pe.sigma / s.scale);
+    cr.params.push_back(pe);
+    for (std::size_t j = 0; j < i; ++j)
+      if (std::fabs(fit.correlation(static_cast<long>(i), static_cast<long>(j))) > 0.9)
+        cr.correlated.push_back(c.params[j].name + " ~ " + s.name + " (rho " +
+                                fmt("%.2f", fit.correlation(static_cast<long>(i), static_cast<long>(j))) + ")");
+  }
+  // Held out: nominal against fitted.
+  std::vector<Prediction> fitted_hold;
+  if (!ctx.predict(c, fit.value, true, &fitted_hold)) {
+    cr.verdict = Verdict::NotSupported;
+    cr.reason = "the fitted model cannot replay the held-out logs";
+    return cr;
+  }
+  double moved = 0.0;
+  for (const std::string& ch : chans) {
+    const std::vector<LogData>* raws = c.needs == Needs::Motor ? nullptr : &ctx.holdout;
+    const ChannelGap g = channelGap(ch, pooledGap(nominal_hold, ch, raws, ctx.o.smoothing_s),
+                                    pooledGap(fitted_hold, ch, raws, ctx.o.smoothing_s));
+    cr.heldout.push_back(g);
+  }
+  const std::string dom = c.needs == Needs::Motor ? "w1" : ctx.dominant;
+  const ChannelGap* d = nullptr;
+  for (const ChannelGap& g : cr.heldout)
+    if (g.channel == dom) d = &g;
+  if (!d && !cr.heldout.empty()) d = &cr.heldout[0];
+  if (d) cr.heldout_reduction_pct = 100.0 * (d->before.rmse - d->after.rmse) / d->before.rmse;
+  // How much the candidate moves the prediction at all (identifiability of a switch or a fit
+  // that stayed at nominal): training cost change relative to the residual count.
+  moved = std::fabs(fit.cost_nominal - fit.cost) / std::max<double>(1.0, static_cast<double>(fit.residuals));
+  // The reduction that counts: the share of the dominant channel's gap above its noise floor.
+  const double closed = d && std::isfinite(d->closed_pct) ? d->closed_pct / 100.0 : 0.0;
+  const bool conditioned = std::isfinite(fit.condition) && fit.condition < 1e12;
+  if (!c.params.empty() && (!conditioned || worst_rel_sigma > 10.0)) {
+    cr.verdict = Verdict::NotIdentifiable;
+    cr.reason = "its parameters are not determined by this log (condition " + fmt("%.2g", fit.condition) +
+                "); " + c.experiment;
+  } else if (c.params.empty() && moved < 1e-6) {
+    cr.verdict = Verdict::NotIdentifiable;
+    cr.reason = "switching it on changes nothing in this log; " + c.experiment;
+  } else if (closed >= 0.15 && significant && d && d->after.rmse < d->before.rmse) {
+    cr.verdict = Verdict::Supported;
+    cr.reason = "closes " + fmt("%.0f", 100.0 * closed) + " % of the held-out gap above the noise floor";
+  } else {
+    cr.verdict = Verdict::NotSupported;
+    cr.reason = "closes " + fmt("%.0f", 100.0 * closed) + " % of the held-out gap above the noise floor" +
+                (significant ? "" : "; the fitted change is within its own uncertainty");
+  }
+  return cr;
+}
+
+}  // namespace
+
+DiagnosisResult diagnoseData(const Vehicle& nominal, const LogSet& data, const DiagnoseOptions& o) {
+  const auto t_start = std::chrono::steady_clock::now();
+  DiagnosisResult res;
+  res.vehicle = nominal.name;
+  res.split = data.split;
+  for (const LogData& d : data.train) res.train_logs.push_back(d.file);
+  for (const LogData& d : data.holdout) res.holdout_logs.push_back(d.file);
+  if (data.train.empty() || data.holdout.empty())
+    throw InputError("", 0, "--log", "the diagnosis needs training and held-out data");
+  std::size_t train_rows = 0;
+  for (const LogData& d : data.train) train_rows += d.rows;
+  const std::size_t stride = std::max<std::size_t>(1, (train_rows + o.max_fit_rows - 1) / o.max_fit_rows);
+  std::vector<LogData> thinned;
+  for (const LogData& d : data.train) thinned.push_back(thin(d, stride));
+  Context ctx(nominal, o, std::move(thinned), data.holdout);
+  res.method = "equation error (smoothing " + fmt("%.3g", o.smoothing_s) + " s, fits on every " +
+               std::to_string(stride) + ". training row), output error over " + fmt("%.2g", o.window_s) +
+               " s windows for the held-out gap";
+  ctx.say("nominal model: equation error on " + std::to_string(data.train.size()) + " training and " +
+          std::to_string(data.holdout.size()) + " held-out log(s)");
+  if (!ctx.train_eq.evaluate(nominal, &ctx.train_nominal) || !ctx.hold_eq.evaluate(nominal, &ctx.hold_nominal))
+    throw InputError(nominal.source_file, 0, "vehicle", "the nominal model cannot be evaluated");
+  // Normalisation per channel: the measured training signal's spread.
+  for (const std::string& c : channelsOf(Needs::Airframe, ctx.hold_nominal[0], ctx.n_rotors)) {
+    const GapMetrics g = pooledGap(ctx.train_nominal, c);
+    ctx.sigma[c] = g.rmse_mean > 0.0 && std::isfinite(g.rmse_mean) ? g.rmse_mean : 1.0;
+  }
+  // 3. Where: the nominal held-out gap per channel (equation error and output error).
+  double worst = -1.0;
+  for (const std::string& c : channelsOf(Needs::Airframe, ctx.hold_nominal[0], ctx.n_rotors)) {
+    const GapMetrics g = pooledGap(ctx.hold_nominal, c, &data.holdout, o.smoothing_s);
+    res.nominal.push_back(channelGap(c, g, g));
+    // Dominant: the largest gap above the noise floor relative to the signal, among channels
+    // whose signal stands clear of their noise (an accelerometer axis near hover does not).
+    const double reducible = (g.rmse * g.rmse - g.noise_floor * g.noise_floor) / (ctx.sigma[c] * ctx.sigma[c]);
+    const bool resolved = !(g.noise_floor > 0.0) || ctx.sigma[c] > 3.0 * g.noise_floor;
+    if (resolved && reducible > worst) worst = reducible, ctx.dominant = c;
+  }
+  res.dominant_channel = ctx.dominant;
+  OutputErrorOptions oe;
+  oe.window_s = o.window_s;
+  std::vector<Prediction> oe_hold;
+  for (const LogData& d : data.holdout) oe_hold.push_back(outputError(nominal, d, oe));
+  for (const char* c : {"p", "q", "r", "phi", "theta", "psi", "vz"}) {
+    bool any = false;
+    for (const Prediction& p : oe_hold) any = any || (p.measured.count(c) && p.predicted.count(c));
+    if (!any) continue;
+    const GapMetrics g = pooledGap(oe_hold, c);
+    res.nominal.push_back(channelGap(c, g, g));
+  }
+  // By regime, window and band on the first held-out log's dominant channel.
+  const Prediction& h0 = ctx.hold_nominal[0];
+  std::map<std::string, std::vector<double>> ch = data.holdout[0].data;
+  for (const SliceGap& s : gapByRegime(h0, classifyRegimes(ch, h0.t_s)))
+    if (s.channel == ctx.dominant) res.by_regime.push_back(s);
+  res.worst_windows = worstWindows(h0, ctx.dominant, o.window_s, 3);
+  res.by_band = gapByBand(h0, ctx.dominant);  // bands at the spectrum's own Nyquist
+
+  // 4. Which: every candidate fitted on training data, judged on held-out data.
+  const std::vector<Candidate> lib = candidateLibrary(nominal);
+  std::map<std::string, const Candidate*> by_name;
+  for (const Candidate& c : lib) {
+    ctx.say("candidate " + c.name);
+    res.ranked.push_back(evaluateCandidate(ctx, c));
+    by_name[c.name] = &c;
+  }
+  std::stable_sort(res.ranked.begin(), res.ranked.end(), [](const CandidateResult& a, const CandidateResult& b) {
+    const bool sa = a.verdict == Verdict::Supported, sb = b.verdict == Verdict::Supported;
+    if (sa != sb) return sa;
+    return a.heldout_reduction_pct > b.heldout_reduction_pct;
+  });
+  // Forward-stepwise combination of supported airframe candidates, each step kept only if the
+  // held-out gap of the dominant channel drops by at least 5 % more and BIC improves.
+  std::vector<const Candidate*> chosen;
+  double best_rmse = INFINITY, best_bic = INFINITY;
+  std::vector<Prediction> best_pred;
+  for (const CandidateResult& cr : res.ranked) {
+    if (cr.verdict != Verdict::Supported || static_cast<int>(chosen.size()) >= o.max_combination) continue;
+    const Candidate* c = by_name[cr.name];
+    if (c->needs != Needs::Airframe) continue;
+    std::vector<const Candidate*> trial = chosen;
+    trial.push_back(c);
+    Candidate joint;
+    joint.name = "combination";
+    std::vector<std::size_t> offsets;
+    for (const Candidate* t : trial) {
+      offsets.push_back(joint.params.size());
+      joint.params.insert(joint.params.end(), t->params.begin(), t->params.end());
+    }
+    joint.apply = [trial, offsets](const double* x, Vehicle* v) {
+      for (std::size_t i = 0; i < trial.size(); ++i) trial[i]->apply(x + offsets[i], v);
+    };
+    const std::vector<std::string> chans = channelsOf(Needs::Airframe, ctx.hold_nominal[0], ctx.n_rotors);
+    const ResidualFn f = [&](const std::vector<double>& value, std::vector<double>* r) {
+      std::vector<Prediction> ps;
+      if (!ctx.predict(joint, value, false, &ps)) return false;
+      r->clear();
+      ctx.residuals(ps, chans, r);
+      return true;
+    };
+    const FitOutcome fit = fitParameters(joint.params, f);
+    std::vector<Prediction> hold;
+    if (!fit.ok || !ctx.predict(joint, fit.value, true, &hold)) continue;
+    const double rmse = pooledGap(hold, ctx.dominant, &data.holdout, o.smoothing_s).rmse;
+    const double b = bic(fit.cost, fit.residuals, joint.params.size());
+    if (chosen.empty() || (rmse < 0.95 * best_rmse && b < best_bic)) {
+      chosen = trial;
+      best_rmse = rmse;
+      best_bic = b;
+      best_pred = hold;
+    }
+  }
+  for (const Candidate* c : chosen) res.combination.push_back(c->name);
+  const std::vector<Prediction>& aug = chosen.empty() ? ctx.hold_nominal : best_pred;
+  for (const ChannelGap& n : res.nominal)
+    if (ctx.sigma.count(n.channel)) res.combined.push_back(channelGap(n.channel, n.before, pooledGap(aug, n.channel, &data.holdout, o.smoothing_s)));
+  // The top effect explains the dominant (airframe) channel; motor candidates are judged on the
+  // rotor speeds and reported beside it.
+  res.top_effect = chosen.empty() ? "" : chosen.front()->name;
+  for (const CandidateResult& cr : res.ranked)
+    if (res.top_effect.empty() && cr.verdict == Verdict::Supported && by_name[cr.name]->needs != Needs::Motor)
+      res.top_effect = cr.name;
+  std::string motor_finding;
+  for (const CandidateResult& cr : res.ranked)
+    if (motor_finding.empty() && cr.verdict == Verdict::Supported && by_name[cr.name]->needs == Needs::Motor)
+      motor_finding = "; in the motor model, " + cr.name + " " + cr.reason + " of the rotor speeds";
+  // 5. How far, in words, and the overlays.
+  if (res.top_effect.empty()) {
+    res.summary = "no candidate explains the gap: the largest held-out gap is in " + ctx.dominant +
+                  " and no candidate closes a significant share of it above the noise floor" + motor_finding;
+  } else {
+    const CandidateResult* top = nullptr;
+    for (const CandidateResult& cr : res.ranked)
+      if (cr.name == res.top_effect) top = &cr;
+    res.summary = "the gap lies mostly in " + ctx.dominant + "; " + res.top_effect + " explains it: " + top->reason;
+    if (res.combination.size() > 1) {
+      std::string names;
+      for (const std::string& n : res.combination) names += (names.empty() ? "" : " + ") + n;
+      res.summary += "; combined " + names;
+    }
+    res.summary += motor_finding;
+  }
+  for (std::size_t i = 0; i < data.holdout.size(); ++i)
+    for (const std::string& c : channelsOf(Needs::Airframe, ctx.hold_nominal[i], ctx.n_rotors)) {
+      Overlay ov;
+      ov.log = data.holdout[i].file;
+      ov.channel = c;
+      ov.unit = unitOf(c);
+      ov.t_s = ctx.hold_nominal[i].t_s;
+      ov.measured = ctx.hold_nominal[i].measured.at(c);
+      ov.nominal = ctx.hold_nominal[i].predicted.at(c);
+      ov.augmented = aug[i].predicted.at(c);
+      res.overlays.push_back(std::move(ov));
+    }
+  res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  (void)kPi;
+  return res;
+}
+
+DiagnosisResult diagnose(const DiagnoseOptions& o) {
+  const Vehicle v = loadVehicle(o.vehicle, {}, o.fragments);
+  const auto load = [&](const std::string& f) {
+    if (o.mapping.empty()) return readLogCsv(f);
+    return importLog(f, o.mapping).log;
+  };
+  if (o.logs.empty()) throw InputError("", 0, "--log", "give at least one log");
+  if (!(o.split > 0.05 && o.split < 0.95)) throw InputError("", 0, "--split", "must be between 0.05 and 0.95");
+  LogSet set;
+  if (!o.holdout.empty()) {
+    for (const std::string& f : o.logs) set.train.push_back(load(f));
+    for (const std::string& f : o.holdout) set.holdout.push_back(load(f));
+    set.split = "by flight: held out " + std::to_string(o.holdout.size()) + " log(s)";
+  } else {
+    for (const std::string& f : o.logs) {
+      const LogData d = load(f);
+      const std::size_t cut = static_cast<std::size_t>(o.split * static_cast<double>(d.rows));
+      set.train.push_back(sliceRows(d, 0, cut));
+      set.holdout.push_back(sliceRows(d, cut, d.rows));
+    }
+    set.split = "by time: the first " + fmt("%.0f", 100.0 * o.split) + " % of each log trains, the rest is held out";
+  }
+  return diagnoseData(v, set, o);
+}
+
+}  // namespace rb::diag
