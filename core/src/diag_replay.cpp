@@ -190,7 +190,8 @@ std::size_t countFinite(const std::vector<double>& y) {
 void checkPositive(const LogData& log, const char* option, double v, double max = 1e300) {
   if (!(v > 0.0) || !(v <= max)) {
     std::ostringstream os;
-    os << option << " = " << v << " must be > 0" << (max < 1e300 ? " and <= " + std::to_string(max) : "");
+    os << option << " = " << v << " must be > 0";
+    if (max < 1e300) os << " and <= " << max;
     throw InputError(log.file, 0, option, os.str());
   }
 }

@@ -34,7 +34,6 @@ LogData sliceRows(const LogData& d, std::size_t first, std::size_t last) {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // Every `stride`-th row: the fits see the whole flight at a bounded cost.
 LogData thin(const LogData& d, std::size_t stride) {
@@ -118,10 +117,9 @@ ChannelGap channelGap(const std::string& c, const GapMetrics& before, const GapM
 // Replays of a set of logs, prepared once for a vehicle's rotor count.
 struct EqSet {
   std::vector<std::unique_ptr<EquationErrorReplay>> replays;
-  EqSet(const std::vector<LogData>& logs, int n_rotors, double smoothing_s, double offset_s) {
+  EqSet(const std::vector<LogData>& logs, int n_rotors, double smoothing_s) {
     EquationErrorOptions o;
     o.smoothing_s = smoothing_s;
-    o.time_offset_s = offset_s;
     for (const LogData& d : logs) replays.push_back(std::make_unique<EquationErrorReplay>(d, n_rotors, o));
   }
   bool evaluate(const Vehicle& v, std::vector<Prediction>* out) {
@@ -145,7 +143,7 @@ struct Context {
   std::string dominant;
   Context(const Vehicle& v, const DiagnoseOptions& opt, std::vector<LogData> tf, const std::vector<LogData>& h)
       : nominal(v), o(opt), train_fit(std::move(tf)), holdout(h), n_rotors(v.n_rotors),
-        train_eq(train_fit, v.n_rotors, opt.smoothing_s, 0.0), hold_eq(h, v.n_rotors, opt.smoothing_s, 0.0) {}
+        train_eq(train_fit, v.n_rotors, opt.smoothing_s), hold_eq(h, v.n_rotors, opt.smoothing_s) {}
 
   void say(const std::string& s) const {
     if (o.progress) o.progress(s);
@@ -184,8 +182,12 @@ struct Context {
       return true;
     }
     if (c.needs == Needs::Timing) {
-      EqSet shifted(on_holdout ? holdout : train_fit, n_rotors, o.smoothing_s, v.effects.sensor_latency_s);
-      return shifted.evaluate(nominal, out);
+      // The prepared replays re-interpolate the rotor speeds in O(rows); back to 0 afterwards.
+      EqSet& set = on_holdout ? hold_eq : train_eq;
+      for (const std::unique_ptr<EquationErrorReplay>& r : set.replays) r->setTimeOffset(v.effects.sensor_latency_s);
+      const bool ok = set.evaluate(nominal, out);
+      for (const std::unique_ptr<EquationErrorReplay>& r : set.replays) r->setTimeOffset(0.0);
+      return ok;
     }
     return (on_holdout ? hold_eq : train_eq).evaluate(v, out);
   }
@@ -473,7 +475,6 @@ DiagnosisResult diagnoseData(const Vehicle& nominal, const LogSet& data, const D
       res.overlays.push_back(std::move(ov));
     }
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-  (void)kPi;
   return res;
 }
 
