@@ -156,9 +156,10 @@ BenchResult runDiagnoseBench(const BenchOptions& o) {
     const double torque = cs.outside_torque_frac * nominal.mass_kg * kGravity_m_s2 * nominal.rotors[0].r_B_m.head<2>().norm();
     LogSet set;
     const Imperfections im;
-    for (const char* m : {"roll_chirp", "pitch_chirp", "yaw_doublet_cl"}) set.train.push_back(fly(truth, m, &rng, im, torque));
-    for (const char* m : {"roll_doublet_cl", "pitch_doublet_cl"}) set.holdout.push_back(fly(truth, m, &rng, im, torque));
-    set.split = "by maneuver: chirps and a yaw doublet train, roll and pitch doublets are held out";
+    for (const char* m : {"roll_chirp", "pitch_chirp", "yaw_chirp"}) set.train.push_back(fly(truth, m, &rng, im, torque));
+    for (const char* m : {"roll_doublet_cl", "pitch_doublet_cl", "yaw_doublet_cl"})
+      set.holdout.push_back(fly(truth, m, &rng, im, torque));
+    set.split = "by maneuver: the three chirps train, the three doublets are held out";
     DiagnoseOptions dopt;
     const DiagnosisResult r = diagnoseData(nominal, set, dopt);
     BenchCaseResult c;

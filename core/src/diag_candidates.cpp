@@ -219,7 +219,11 @@ std::vector<Candidate> candidateLibrary(const Vehicle& nominal) {
     c.needs = Needs::Timing;
     c.params = {{"delay", "s", 0.0, 0.005, -0.1, 0.1}};
     c.apply = [](const double* x, Vehicle* v) {
-      v->effects.sensor_latency_s = x[0];  // read by the replay as the output shift
+      // The fits read the delay as an output shift of the replay; a simulated vehicle with this
+      // candidate applied (diagnose-bench) logs its rates through a pure delay.
+      v->effects.set(Effect::Sensor, true);
+      v->effects.sensor_latency_s = x[0];
+      v->effects.sensor_cutoff_Hz = 0.0;
     };
     c.experiment = "a log with both the command and the gyro timestamped by the same clock";
     lib.push_back(c);
