@@ -162,6 +162,17 @@ struct Context {
       }
   }
 
+  // The normalised training residuals of candidate c (which must outlive the function).
+  ResidualFn trainingResiduals(const Candidate& c, const std::vector<std::string>& channels) {
+    return [this, &c, channels](const std::vector<double>& value, std::vector<double>* r) {
+      std::vector<Prediction> ps;
+      if (!predict(c, value, false, &ps)) return false;
+      r->clear();
+      residuals(ps, channels, r);
+      return true;
+    };
+  }
+
   // Predictions of a candidate's vehicle on a set of logs (by the replay its group needs).
   bool predict(const Candidate& c, const std::vector<double>& value, bool on_holdout, std::vector<Prediction>* out) {
     Vehicle v = nominal;
@@ -232,13 +243,7 @@ CandidateResult evaluateCandidate(Context& ctx, const Candidate& c) {
   } else {
     nominal_hold = ctx.hold_nominal;
   }
-  const ResidualFn f = [&](const std::vector<double>& value, std::vector<double>* r) {
-    std::vector<Prediction> ps;
-    if (!ctx.predict(c, value, false, &ps)) return false;
-    r->clear();
-    ctx.residuals(ps, chans, r);
-    return true;
-  };
+  const ResidualFn f = ctx.trainingResiduals(c, chans);
   FitOptions fo;
   fo.max_iterations = 15;
   fo.reweight_passes = 1;
@@ -413,14 +418,7 @@ DiagnosisResult diagnoseData(const Vehicle& nominal, const LogSet& data, const D
       for (std::size_t i = 0; i < trial.size(); ++i) trial[i]->apply(x + offsets[i], v);
     };
     const std::vector<std::string> chans = channelsOf(Needs::Airframe, ctx.hold_nominal[0], ctx.n_rotors);
-    const ResidualFn f = [&](const std::vector<double>& value, std::vector<double>* r) {
-      std::vector<Prediction> ps;
-      if (!ctx.predict(joint, value, false, &ps)) return false;
-      r->clear();
-      ctx.residuals(ps, chans, r);
-      return true;
-    };
-    const FitOutcome fit = fitParameters(joint.params, f);
+    const FitOutcome fit = fitParameters(joint.params, ctx.trainingResiduals(joint, chans));
     std::vector<Prediction> hold;
     if (!fit.ok || !ctx.predict(joint, fit.value, true, &hold)) continue;
     const double rmse = pooledGap(hold, ctx.dominant, &data.holdout, o.smoothing_s).rmse;
