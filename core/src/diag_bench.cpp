@@ -117,12 +117,13 @@ std::vector<Case> cases(bool small) {
 std::string BenchResult::table() const {
   std::string s;
   char b[256];
-  std::snprintf(b, sizeof b, "%-28s %-14s %-14s %-7s %8s  %s\n", "case", "expected", "named", "ok", "shrink", "dominant");
+  std::snprintf(b, sizeof b, "%-28s %-14s %-14s %-4s %7s  %-8s %7s %6s\n", "case", "expected", "named", "ok", "shrink",
+                "dominant", "rows", "s");
   s += b;
   for (const BenchCaseResult& c : cases) {
-    std::snprintf(b, sizeof b, "%-28s %-14s %-14s %-7s %7.0f%%  %s\n", c.name.c_str(),
+    std::snprintf(b, sizeof b, "%-28s %-14s %-14s %-4s %6.0f%%  %-8s %7zu %6.2f\n", c.name.c_str(),
                   c.expected.empty() ? "(none)" : c.expected.c_str(), c.got.empty() ? "(none)" : c.got.c_str(),
-                  c.correct ? "yes" : "NO", c.shrink_pct, c.dominant.c_str());
+                  c.correct ? "yes" : "NO", c.shrink_pct, c.dominant.c_str(), c.rows, c.seconds);
     s += b;
   }
   std::snprintf(b, sizeof b, "top-1 %.0f %% (target >= 90), median shrink %.0f %% (target >= 70), false positives %d (target 0), outside case %s\n",
@@ -138,7 +139,6 @@ BenchResult runDiagnoseBench(const BenchOptions& o) {
   int with_effect = 0, right = 0;
   unsigned k = 0;
   for (const Case& cs : cases(o.small)) {
-    const auto t0 = std::chrono::steady_clock::now();
     std::mt19937 rng(o.seed * 7919u + k++);
     std::uniform_real_distribution<double> vary(0.9, 1.1);  // 5-10 % variation of the effect's size
     Vehicle truth = nominal;
@@ -161,6 +161,10 @@ BenchResult runDiagnoseBench(const BenchOptions& o) {
       set.holdout.push_back(fly(truth, m, &rng, im, torque));
     set.split = "by maneuver: the three chirps train, the three doublets are held out";
     DiagnoseOptions dopt;
+    std::size_t rows = 0;
+    for (const LogData& d : set.train) rows += d.rows;
+    for (const LogData& d : set.holdout) rows += d.rows;
+    const auto t_diag = std::chrono::steady_clock::now();
     const DiagnosisResult r = diagnoseData(nominal, set, dopt);
     BenchCaseResult c;
     c.name = cs.name;
@@ -170,7 +174,8 @@ BenchResult runDiagnoseBench(const BenchOptions& o) {
     c.correct = cs.expected == "unexplained" ? r.top_effect.empty() : r.top_effect == cs.expected;
     for (const CandidateResult& cr : r.ranked)
       if (cr.name == r.top_effect) c.shrink_pct = cr.heldout_reduction_pct;
-    c.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    c.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_diag).count();
+    c.rows = rows;
     if (!cs.expected.empty() && cs.expected != "unexplained") {
       ++with_effect;
       right += c.correct;

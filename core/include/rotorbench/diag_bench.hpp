@@ -3,6 +3,7 @@
 // closed-loop by the engine with one hidden effect per case, realistic imperfections (gyro noise
 // and bias, rotor-speed quantisation, time jitter, 5-10 % variation of the hidden effect's size),
 // then diagnosed from the log and the nominal vehicle only. Seeded and deterministic.
+#include <cstddef>
 #include <functional>
 #include <string>
 #include <vector>
@@ -23,7 +24,8 @@ struct BenchCaseResult {
   bool correct = false;
   double shrink_pct = 0.0;  ///< held-out gap of the dominant channel closed by the top effect
   std::string dominant;
-  double seconds = 0.0;
+  std::size_t rows = 0;   ///< log rows diagnosed (training + held out, 500 Hz)
+  double seconds = 0.0;   ///< wall time of the diagnosis alone (not the flights)
 };
 
 struct BenchResult {
