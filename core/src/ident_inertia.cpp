@@ -24,20 +24,14 @@ using Vec5 = Eigen::Matrix<double, 5, 1>;
 using Mat5 = Eigen::Matrix<double, 5, 5>;
 const char* const kAxisNames[3] = {"x", "y", "z"};
 
-std::string fmt(double x, int digits = 4) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.*g", digits, x);
-  return buf;
-}
-
 std::string fmtVec(const Eigen::Vector3d& v, int digits = 4) {
-  return "[" + fmt(v[0], digits) + ", " + fmt(v[1], digits) + ", " + fmt(v[2], digits) + "]";
+  return "[" + formatNumber(v[0], digits) + ", " + formatNumber(v[1], digits) + ", " + formatNumber(v[2], digits) + "]";
 }
 
 /// A quantity that must be > 0 when present (mass, length, period).
 double positive(TableReader& r, const std::string& key, Dim d, bool required, double def = 0.0) {
   const double v = r.quantity(key, d, required, def);
-  if (r.has(key) && !(v > 0.0)) r.fail(key, "must be positive (got " + fmt(v) + " " + siUnit(d) + ")");
+  if (r.has(key) && !(v > 0.0)) r.fail(key, "must be positive (got " + formatNumber(v) + " " + siUnit(d) + ")");
   return v;
 }
 
@@ -249,8 +243,8 @@ Group readGroup(const toml::table& t, const std::string& prefix, const std::stri
   }
   g.printed = readPrinted(c, prefix);
   c.finish();
-  g.description = std::to_string(g.r_m.size()) + " x " + fmt(1000 * m) + " g " + g.description + " at " +
-                  fmt(100 * g.r_m[0].norm()) + " cm" + (g.seed001_eq14 ? " (formula seed001_eq14)" : "");
+  g.description = std::to_string(g.r_m.size()) + " x " + formatNumber(1000 * m) + " g " + g.description + " at " +
+                  formatNumber(100 * g.r_m[0].norm()) + " cm" + (g.seed001_eq14 ? " (formula seed001_eq14)" : "");
   return g;
 }
 
@@ -356,7 +350,7 @@ PeriodEstimate estimatePeriod(const std::vector<double>& t, const std::vector<do
   e.r_squared = 1.0 - cost / tss;
   if (e.r_squared < 0.5)
     throw InputError(file, 0, "signal",
-                     "no oscillation found: a damped sine explains only " + fmt(100.0 * e.r_squared, 2) +
+                     "no oscillation found: a damped sine explains only " + formatNumber(100.0 * e.r_squared, 2) +
                          " % of the signal's variance (need 50 %): noise or drift, not a pendulum");
   const Mat5 cov = cost / static_cast<double>(n - 5) * (J.transpose() * J).inverse();
   const double s = p[2], w = std::fabs(p[3]);
@@ -420,7 +414,7 @@ Result identifyBifilar(const std::string& rig_file, const std::string& base_vehi
       T = positive(a, "period", Dim::Time, true);
       any_sigma = any_sigma || a.has("period_sigma");
       sT = sigmaOf(a, "period_sigma", Dim::Time);
-      how = "T " + fmt(T) + " s (given)";
+      how = "T " + formatNumber(T) + " s (given)";
     } else {
       TableReader s(*a.table("series", true), key + ".series", rig_file);
       const std::string file = s.string("file", true);
@@ -440,13 +434,13 @@ Result identifyBifilar(const std::string& rig_file, const std::string& base_vehi
       sT = pe.undamped_sigma_s;
       any_sigma = true;
       const std::string method = "damped-sine fit to " + ycol + " of " + file + ", " + std::to_string(ts.size()) +
-                                 " samples, " + std::to_string(pe.cycles) + " cycles, R^2 " + fmt(pe.r_squared, 4);
+                                 " samples, " + std::to_string(pe.cycles) + " cycles, R^2 " + formatNumber(pe.r_squared, 4);
       res.estimates.push_back({"", "T" + ax + " (damped)", {pe.period_s}, {pe.sigma_s}, "s", method});
       res.estimates.push_back({"", "T" + ax + " (undamped)", {T}, {sT}, "s", "2 pi / sqrt(w^2 + sigma^2)"});
       res.estimates.push_back({"", "decay " + ax, {pe.decay_1_s}, {}, "1/s", "envelope exp(-sigma t)"});
-      res.notes.push_back(ax + " axis: eq. 15 uses the undamped period " + fmt(T, 6) + " s; the damped one is " +
-                          fmt(pe.period_s, 6) + " s (decay " + fmt(pe.decay_1_s, 3) + " 1/s; " +
-                          fmt(1e6 * (pe.period_s - T) / T, 3) + " ppm longer)");
+      res.notes.push_back(ax + " axis: eq. 15 uses the undamped period " + formatNumber(T, 6) + " s; the damped one is " +
+                          formatNumber(pe.period_s, 6) + " s (decay " + formatNumber(pe.decay_1_s, 3) + " 1/s; " +
+                          formatNumber(1e6 * (pe.period_s - T) / T, 3) + " ppm longer)");
       Plot fit{ax + " axis oscillation", "time [s]", ycol, {}};
       fit.series.push_back({"data", ts, ys, true});
       fit.series.push_back({"damped sine fit", ts, pe.fit, false});
@@ -456,7 +450,7 @@ Result identifyBifilar(const std::string& rig_file, const std::string& base_vehi
       resid.series.push_back({"data - fit", ts, rv, true});
       res.plots.push_back(fit);
       res.plots.push_back(resid);
-      how = "T " + fmt(T, 6) + " s (fit)";
+      how = "T " + formatNumber(T, 6) + " s (fit)";
     }
     a.finish();
     I[k] = bifilarInertia_kg_m2(m, g, D, L, T);
@@ -468,7 +462,7 @@ Result identifyBifilar(const std::string& rig_file, const std::string& base_vehi
     else res.notes.push_back(Iname + ": no uncertainty given (mass_sigma, wire_*_sigma, period_sigma)");
     res.estimates.push_back({"", Iname, {I[k]}, any_sigma ? std::vector<double>{sigma[k]} : std::vector<double>{},
                              "kg m^2",
-                             "bifilar, seed 004 eq. 15: m " + fmt(m) + " kg, D " + fmt(D) + " m, L " + fmt(L) +
+                             "bifilar, seed 004 eq. 15: m " + formatNumber(m) + " kg, D " + formatNumber(D) + " m, L " + formatNumber(L) +
                                  " m, " + how});
   }
 
@@ -481,7 +475,7 @@ Result identifyBifilar(const std::string& rig_file, const std::string& base_vehi
       I[k] = v.J_B_kg_m2(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(k));
       kept += std::string(kept.empty() ? "" : ", ") + "I" + kAxisNames[k] + kAxisNames[k];
       res.notes.push_back(std::string("I") + kAxisNames[k] + kAxisNames[k] + " kept from " + v.name + ": " +
-                          fmt(I[k]) + " kg m^2 (not measured)");
+                          formatNumber(I[k]) + " kg m^2 (not measured)");
     }
   }
   std::string missing;
@@ -562,9 +556,9 @@ Result identifyComponentInertia(const std::string& file) {
       if (follows(pv, Jg(k, k)))
         follow_list += (follow_list.empty() ? "" : ", ") + what;
       else
-        res.notes.push_back(what + ": printed " + fmt(pv, 6) + " kg m^2 does not follow from the inputs (" +
-                            g.description + "), which give " + fmt(Jg(k, k), 6) + " (computed / printed = " +
-                            fmt(Jg(k, k) / pv, 4) + ")");
+        res.notes.push_back(what + ": printed " + formatNumber(pv, 6) + " kg m^2 does not follow from the inputs (" +
+                            g.description + "), which give " + formatNumber(Jg(k, k), 6) + " (computed / printed = " +
+                            formatNumber(Jg(k, k) / pv, 4) + ")");
     }
   }
   if (printed_count > 0)
@@ -575,10 +569,10 @@ Result identifyComponentInertia(const std::string& file) {
     if (std::isnan(pv)) continue;
     const bool from_computed = follows(pv, J_o(k, k)), from_printed = follows(pv, printed_parts[k]);
     if (from_computed && from_printed) continue;
-    res.notes.push_back(std::string("printed total J") + kAxisNames[k] + " " + fmt(pv, 6) + " kg m^2 " +
+    res.notes.push_back(std::string("printed total J") + kAxisNames[k] + " " + formatNumber(pv, 6) + " kg m^2 " +
                         (from_computed ? "follows" : "does not follow") + " from the computed parts (sum " +
-                        fmt(J_o(k, k), 6) + ") and " + (from_printed ? "follows" : "does not follow") +
-                        " from the parts as printed (sum " + fmt(printed_parts[k], 6) + ")");
+                        formatNumber(J_o(k, k), 6) + ") and " + (from_printed ? "follows" : "does not follow") +
+                        " from the parts as printed (sum " + formatNumber(printed_parts[k], 6) + ")");
   }
 
   const Eigen::Vector3d com = moment / M;
@@ -598,7 +592,7 @@ Result identifyComponentInertia(const std::string& file) {
   }
   res.notes.push_back("centre of mass " + fmtVec(1000.0 * com) + " mm from the file's origin; about it the "
                       "diagonal changes by " + fmtVec(J_c.diagonal() - J_o.diagonal()) + " kg m^2");
-  res.notes.push_back("mass " + fmt(1000.0 * M, 6) + " g is the sum of the listed components; it is not "
+  res.notes.push_back("mass " + formatNumber(1000.0 * M, 6) + " g is the sum of the listed components; it is not "
                       "written to the preset (a list may leave out parts, such as the battery)");
   res.notes.push_back("no uncertainty: the error of the simplified shapes is not known");
   res.estimates.push_back({"", "mass", {M}, {}, "kg", "sum of the components"});

@@ -22,12 +22,6 @@ namespace {
 constexpr double kInch_m = 0.0254;
 constexpr double kSweepBand = 0.02;  // sweeps within 2 % of the chosen speed are the same test
 
-std::string num(double x, int digits = 4) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.*g", digits, x);
-  return buf;
-}
-
 struct Row {
   double J, N_rpm, CT, CP;
   std::string file;
@@ -48,7 +42,7 @@ std::string normalised(const std::string& s) {
     if (std::isdigit(c)) {
       std::size_t j = i;
       while (j < s.size() && (std::isdigit(static_cast<unsigned char>(s[j])) || s[j] == '.')) ++j;
-      out += num(std::strtod(s.substr(i, j - i).c_str(), nullptr), 12);
+      out += formatNumber(std::strtod(s.substr(i, j - i).c_str(), nullptr), 12);
       i = j;
     } else if (std::isspace(c)) {
       if (!out.empty() && out.back() != ' ') out.push_back(' ');
@@ -145,7 +139,7 @@ const Prop& selectProp(const std::vector<Prop>& props, const PropOptions& o, std
   std::string others;
   for (const Prop& p : props)
     if (&p != best && distance(p) == distance(*best)) others += (others.empty() ? "" : ", ") + p.name;
-  if (!others.empty()) notes->push_back("equally close to " + num(o.diameter_in) + " x " + num(o.pitch_in) +
+  if (!others.empty()) notes->push_back("equally close to " + formatNumber(o.diameter_in) + " x " + formatNumber(o.pitch_in) +
                                         " in (not used; select one by name): " + others);
   return *best;
 }
@@ -341,7 +335,7 @@ Result identifyProp(const PropOptions& o) {
   }
   const double J0_model = 0.5 * (a + b);
 
-  const std::string at = " at " + num(st.row->N_rpm, 5) + " rpm (" + st.row->file + ":" + std::to_string(st.row->line) + ")";
+  const std::string at = " at " + formatNumber(st.row->N_rpm, 5) + " rpm (" + st.row->file + ":" + std::to_string(st.row->line) + ")";
   const std::vector<double> sCT = st.has_sigma ? std::vector<double>{st.sigma_CT} : std::vector<double>{};
   const std::vector<double> sCP = st.has_sigma ? std::vector<double>{st.sigma_CP} : std::vector<double>{};
   auto scaled = [](std::vector<double> v, double f) {
@@ -350,13 +344,13 @@ Result identifyProp(const PropOptions& o) {
   };
   const double fT = kT_of(1.0, rho, D), fQ = kQ_of(1.0, rho, D);
   r.estimates.push_back({"propeller.kT", "kT", {st.row->CT * fT}, scaled(sCT, fT), "N/(rad/s)^2",
-                         "kT = CT rho D^4 / (4 pi^2), static CT " + num(st.row->CT) + at + ", rho " + num(rho)});
+                         "kT = CT rho D^4 / (4 pi^2), static CT " + formatNumber(st.row->CT) + at + ", rho " + formatNumber(rho)});
   r.estimates.push_back({"propeller.kQ", "kQ", {st.row->CP * fQ}, scaled(sCP, fQ), "N m/(rad/s)^2",
-                         "kQ = CP rho D^5 / (8 pi^3), static CP " + num(st.row->CP) + at + ", rho " + num(rho)});
+                         "kQ = CP rho D^5 / (8 pi^3), static CP " + formatNumber(st.row->CP) + at + ", rho " + formatNumber(rho)});
   r.estimates.push_back({"propeller.pitch", "pitch (effective)", {pitch}, {s_pitch}, "m",
                          "climb-inflow CT(J) fitted to " + std::to_string(n) + " points of " +
                              std::to_string(sweeps.size()) + " sweep(s), golden section; sigma from the RSS curvature"});
-  r.estimates.push_back({"propeller.diameter", "diameter", {D}, {}, "m", "UIUC D " + num(prop.D_in) + " in"});
+  r.estimates.push_back({"propeller.diameter", "diameter", {D}, {}, "m", "UIUC D " + formatNumber(prop.D_in) + " in"});
   r.estimates.push_back({"", "CT0", {st.row->CT}, sCT, "1", "static thrust coefficient" + at});
   r.estimates.push_back({"", "CP0", {st.row->CP}, sCP, "1", "static power coefficient" + at});
   if (!j0s.empty()) {
@@ -373,11 +367,11 @@ Result identifyProp(const PropOptions& o) {
   r.estimates.push_back({"", "RMS CT error (fitted pitch)", {rms_fit}, {}, "1", std::to_string(n) + " points"});
   if (std::isfinite(rss_geo))
     r.estimates.push_back({"", "RMS CT error (geometric pitch)", {std::sqrt(rss_geo / double(n))}, {}, "1",
-                           "pitch " + num(prop.P_in) + " in = " + num(P_geo) + " m"});
+                           "pitch " + formatNumber(prop.P_in) + " in = " + formatNumber(P_geo) + " m"});
 
   std::string speeds;
-  for (const Sweep& w : sweeps) speeds += (speeds.empty() ? "" : ", ") + num(w.N_rpm, 5);
-  r.notes.push_back(prop.name + ": D " + num(prop.D_in) + " in, P " + num(prop.P_in) + " in; sweeps at " + speeds +
+  for (const Sweep& w : sweeps) speeds += (speeds.empty() ? "" : ", ") + formatNumber(w.N_rpm, 5);
+  r.notes.push_back(prop.name + ": D " + formatNumber(prop.D_in) + " in, P " + formatNumber(prop.P_in) + " in; sweeps at " + speeds +
                     " rpm");
   if (sweeps.size() > 1) {
     // One pitch per sweep shows how much the best pitch depends on the speed (Reynolds number).
@@ -386,32 +380,32 @@ Result identifyProp(const PropOptions& o) {
       const double p1 = fitPitch({w}, D, rho);
       if (std::isfinite(p1)) p_lo = std::min(p_lo, p1), p_hi = std::max(p_hi, p1);
     }
-    if (p_lo <= p_hi) r.notes.push_back("pitch fitted per sweep: " + num(p_lo) + " .. " + num(p_hi) + " m");
+    if (p_lo <= p_hi) r.notes.push_back("pitch fitted per sweep: " + formatNumber(p_lo) + " .. " + formatNumber(p_hi) + " m");
   }
   double ct_lo = statics.front()->CT, ct_hi = ct_lo, n_lo = statics.front()->N_rpm, n_hi = n_lo;
   for (const Row* s : statics) {
     ct_lo = std::min(ct_lo, s->CT), ct_hi = std::max(ct_hi, s->CT);
     n_lo = std::min(n_lo, s->N_rpm), n_hi = std::max(n_hi, s->N_rpm);
   }
-  r.notes.push_back("static CT " + num(ct_lo) + " .. " + num(ct_hi) + " over " + num(n_lo, 5) + " .. " + num(n_hi, 5) +
-                    " rpm (Reynolds number); kT is for " + num(N_ref, 5) +
+  r.notes.push_back("static CT " + formatNumber(ct_lo) + " .. " + formatNumber(ct_hi) + " over " + formatNumber(n_lo, 5) + " .. " + formatNumber(n_hi, 5) +
+                    " rpm (Reynolds number); kT is for " + formatNumber(N_ref, 5) +
                     " rpm, and its sigma is the scatter of one static point about the trend, not that range");
-  r.notes.push_back("CT, CP are non-dimensional; kT, kQ use rho " + num(rho) +
+  r.notes.push_back("CT, CP are non-dimensional; kT, kQ use rho " + formatNumber(rho) +
                     " kg/m^3 so that the simulated rotor, at the simulator's air density, has the measured CT");
   if (std::isfinite(rss_geo))
-    r.notes.push_back("with the geometric pitch the effect's zero-thrust J is P/D = " + num(prop.P_in / prop.D_in, 3) +
+    r.notes.push_back("with the geometric pitch the effect's zero-thrust J is P/D = " + formatNumber(prop.P_in / prop.D_in, 3) +
                       "; the effective pitch includes the camber (zero-lift angle) of the blade sections");
   else
-    r.notes.push_back("the geometric pitch " + num(P_geo) + " m is too small for the effect at this CT0");
+    r.notes.push_back("the geometric pitch " + formatNumber(P_geo) + " m is too small for the effect at this CT0");
   r.notes.push_back("the pitch sigma is statistical; the residuals are mostly model error (uniform inflow, "
                     "linear lift, no profile-drag or Reynolds effect), see the residual plot");
 
   Plot ct{"CT against advance ratio, " + prop.name, "advance ratio J [-]", "thrust coefficient CT [-]", {}};
   Plot res{"CT residual, " + prop.name, "advance ratio J [-]", "measured - model CT [-]", {}};
-  Series rf{"fitted pitch " + num(pitch, 3) + " m", {}, {}, true}, rg{"geometric pitch " + num(P_geo, 3) + " m", {}, {}, true};
+  Series rf{"fitted pitch " + formatNumber(pitch, 3) + " m", {}, {}, true}, rg{"geometric pitch " + formatNumber(P_geo, 3) + " m", {}, {}, true};
   double J_max = 0.0;
   for (const Sweep& w : sweeps) {
-    Series s{"measured " + num(w.N_rpm, 5) + " rpm", {}, {}, true};
+    Series s{"measured " + formatNumber(w.N_rpm, 5) + " rpm", {}, {}, true};
     for (const Row* row : w.rows) {
       s.x.push_back(row->J);
       s.y.push_back(row->CT);
@@ -423,7 +417,7 @@ Result identifyProp(const PropOptions& o) {
     }
     ct.series.push_back(s);
   }
-  Series mf{"model, fitted pitch (CT0 of " + num(st.row->N_rpm, 5) + " rpm)", {}, {}, false};
+  Series mf{"model, fitted pitch (CT0 of " + formatNumber(st.row->N_rpm, 5) + " rpm)", {}, {}, false};
   Series mg{"model, geometric pitch", {}, {}, false};
   for (int k = 0; k <= 100; ++k) {
     const double J = J_max * k / 100.0;

@@ -22,12 +22,6 @@ constexpr double kNPerGf = kGravity_m_s2 * 1e-3;
 constexpr std::size_t kMinRows = 5;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-std::string fmt(double x, int digits = 4) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.*g", digits, x);
-  return buf;
-}
-
 std::string baseName(const std::string& path) { return std::filesystem::path(path).filename().string(); }
 
 std::string trim(const std::string& s) {
@@ -224,7 +218,7 @@ StandFile loadStandFile(const std::string& path, const StandColumns& c, bool nee
       // A quarter beyond either end means the unit is wrong (PWM counts read as microseconds).
       if (th < -0.25 || th > 1.25)
         throw InputError(path, t.lines[k], f.command_name,
-                         fmt(v[k], 6) + " is throttle " + fmt(th) + " in unit '" + u.unit +
+                         formatNumber(v[k], 6) + " is throttle " + formatNumber(th) + " in unit '" + u.unit +
                              "', far outside 0..1: wrong command unit? (accepted: " + accepted(kCommandUnits) + ")");
       f.throttle.push_back(th);
     }
@@ -249,11 +243,11 @@ void checkOptions(const StandOptions& o) {
   if (o.files.empty()) throw InputError("command line", 0, "files", "no stand file given");
   if (!(o.diameter_m >= 0.0) || !std::isfinite(o.diameter_m))
     throw InputError("command line", 0, "diameter",
-                     "must be positive (0: CT and CQ not computed), got " + fmt(o.diameter_m));
+                     "must be positive (0: CT and CQ not computed), got " + formatNumber(o.diameter_m));
   if (!(o.air_density_kg_m3 > 0.0) || !std::isfinite(o.air_density_kg_m3))
-    throw InputError("command line", 0, "air_density", "must be positive, got " + fmt(o.air_density_kg_m3));
+    throw InputError("command line", 0, "air_density", "must be positive, got " + formatNumber(o.air_density_kg_m3));
   if (!(o.min_speed_rad_s >= 0.0) || !std::isfinite(o.min_speed_rad_s))
-    throw InputError("command line", 0, "min_speed", "must be >= 0, got " + fmt(o.min_speed_rad_s));
+    throw InputError("command line", 0, "min_speed", "must be >= 0, got " + formatNumber(o.min_speed_rad_s));
   if (o.columns.rotors_on_stand < 0)
     throw InputError("command line", 0, "rotors_on_stand",
                      "must be >= 0, got " + std::to_string(o.columns.rotors_on_stand));
@@ -298,9 +292,9 @@ void residualNotes(const std::string& fit, const Eigen::VectorXd& res, Findings&
   const Eigen::Index n = res.size();
   const double lag1 = res.head(n - 1).dot(res.tail(n - 1)) / res.squaredNorm();
   if (lag1 > 0.5)
-    notes.add(fit + ": residuals are correlated from row to row (lag-1 " + fmt(lag1, 2) +
+    notes.add(fit + ": residuals are correlated from row to row (lag-1 " + formatNumber(lag1, 2) +
               "): the LSQ sigma assumes independent rows; for AR(1) residuals the true uncertainty is about " +
-              fmt(std::sqrt((1.0 + lag1) / (1.0 - lag1)), 2) + " times larger");
+              formatNumber(std::sqrt((1.0 + lag1) / (1.0 - lag1)), 2) + " times larger");
   std::vector<double> a(res.data(), res.data() + n);
   for (double& x : a) x = std::abs(x);
   std::nth_element(a.begin(), a.begin() + n / 2, a.end());
@@ -308,7 +302,7 @@ void residualNotes(const std::string& fit, const Eigen::VectorXd& res, Findings&
   const long far = static_cast<long>((res.array().abs() > 5.0 * robust_sigma).count());
   if (far > 0)
     notes.add(fit + ": " + std::to_string(far) + " of " + std::to_string(n) + " residuals beyond 5 robust sigma (" +
-              fmt(5.0 * robust_sigma, 3) + "): outliers such as speed-sensor glitches; the fit keeps them");
+              formatNumber(5.0 * robust_sigma, 3) + "): outliers such as speed-sensor glitches; the fit keeps them");
 }
 
 // A tare subtracted from every row of file g moves the fit by (A^T A)^-1 A^T 1_g per unit of
@@ -394,11 +388,11 @@ ThrustRows collectThrustRows(const std::vector<const StandFile*>& files, double 
     if (!tare_rows_T.empty())
       notes.add("tare subtracted (its uncertainty is in the sigmas): mean reading of the rows with every rotor "
                 "stopped at zero command",
-                base + " " + fmt(tare_T) + " N (" + fmt(tare_T / kNPerGf) + " gf) over " +
+                base + " " + formatNumber(tare_T) + " N (" + formatNumber(tare_T / kNPerGf) + " gf) over " +
                     std::to_string(tare_rows_T.size()) + " rows");
     if (n_dropped > 0)
       notes.add("rows dropped: a rotor stopped (at non-zero command) or at or below the minimum speed " +
-                    fmt(min_speed) + " rad/s",
+                    formatNumber(min_speed) + " rad/s",
                 base + " " + std::to_string(n_dropped) + " of " + std::to_string(n), n_dropped);
     const double per_column = f->rotors / static_cast<double>(f->speed_rad_s.size());
     for (std::size_t k = 0; k < n; ++k) {
@@ -438,7 +432,7 @@ void fitTorque(const ThrustRows& rows, const std::vector<StandFile>& files, cons
     name = f.torque_name;
     if (f.rotors != 1.0)
       throw InputError(f.path, f.header_line, f.torque_name,
-                       "torque with " + fmt(f.rotors) + " rotors on the stand: their drag torques cancel by spin; "
+                       "torque with " + formatNumber(f.rotors) + " rotors on the stand: their drag torques cancel by spin; "
                        "kQ needs one rotor on the stand");
   }
   if (name.empty()) {
@@ -468,7 +462,7 @@ void fitTorque(const ThrustRows& rows, const std::vector<StandFile>& files, cons
   if (!(kQ > 0.0)) throw InputError(pool, 0, name, "torque does not rise with speed^2 (kQ = 0)");
   const std::string n_rows = std::to_string(x.size()) + " rows";
   r.estimates.push_back({"propeller.kQ", "kQ", {kQ}, {s_kQ}, "N m/(rad/s)^2",
-                         "LSQ through origin, Q = kQ w^2, " + n_rows + ", R^2 " + fmt(fit.r2)});
+                         "LSQ through origin, Q = kQ w^2, " + n_rows + ", R^2 " + formatNumber(fit.r2)});
   r.estimates.push_back(reported("R^2 (torque)", fit.r2, "1", "Q = kQ w^2"));
   if (o.diameter_m > 0.0)
     r.estimates.push_back(reported("CQ", torqueCoefficient(kQ, o.air_density_kg_m3, o.diameter_m), "1",
@@ -515,7 +509,7 @@ Result identifyThrust(const StandOptions& o) {
   const std::size_t n = rows.sum_w2.size();
   if (n < kMinRows)
     throw InputError(pool, 0, rows.thrust_name,
-                     "only " + std::to_string(n) + " usable rows (every rotor above " + fmt(o.min_speed_rad_s) +
+                     "only " + std::to_string(n) + " usable rows (every rotor above " + formatNumber(o.min_speed_rad_s) +
                          " rad/s); need at least " + std::to_string(kMinRows));
 
   // Seed 001 §3.2: kT is the gradient of thrust against speed^2; seed 004 eq. 4 sums the rotors.
@@ -530,13 +524,13 @@ Result identifyThrust(const StandOptions& o) {
   addTareUncertainty(offset, A2, rows.file, rows.tare_var_T_N2);
   if (!(origin.p(0) > 0.0) || !(offset.p(0) > 0.0))
     throw InputError(pool, 0, rows.thrust_name,
-                     "thrust does not rise with speed^2 (slope " + fmt(origin.p(0)) +
-                         " N/(rad/s)^2 through the origin, " + fmt(offset.p(0)) +
+                     "thrust does not rise with speed^2 (slope " + formatNumber(origin.p(0)) +
+                         " N/(rad/s)^2 through the origin, " + formatNumber(offset.p(0)) +
                          " with an intercept): thrust read negative (reverse it) or the wrong column?");
   const double kT = origin.p(0), s_kT = origin.sigma(0);
   const std::string n_rows = std::to_string(n) + " rows";
   r.estimates.push_back({"propeller.kT", "kT", {kT}, {s_kT}, "N/(rad/s)^2",
-                         "LSQ through origin, T = kT sum w^2, " + n_rows + ", R^2 " + fmt(origin.r2)});
+                         "LSQ through origin, T = kT sum w^2, " + n_rows + ", R^2 " + formatNumber(origin.r2)});
   r.estimates.push_back(reported("kT per rpm^2", kT * kRadPerRpm * kRadPerRpm, "N/rpm^2", "the same fit per rpm^2",
                                  s_kT * kRadPerRpm * kRadPerRpm));
   r.estimates.push_back(reported("R^2 (through origin)", origin.r2, "1", "1 - RSS / sum (T - mean T)^2"));
@@ -551,18 +545,18 @@ Result identifyThrust(const StandOptions& o) {
   if (o.diameter_m > 0.0)
     r.estimates.push_back(reported("CT", thrustCoefficient(kT, o.air_density_kg_m3, o.diameter_m), "1",
                                    "CT = T / (rho n^2 d^4) = 4 pi^2 kT / (rho d^4) (seed 004 §3.1), d " +
-                                       fmt(o.diameter_m) + " m, rho " + fmt(o.air_density_kg_m3) + " kg/m^3",
+                                       formatNumber(o.diameter_m) + " m, rho " + formatNumber(o.air_density_kg_m3) + " kg/m^3",
                                    thrustCoefficient(s_kT, o.air_density_kg_m3, o.diameter_m)));
 
   const double T_max = T.maxCoeff();
   if (std::abs(offset.p(1)) > 3.0 * offset.sigma(1))
-    notes.add("intercept T0 = " + fmt(offset.p(1)) + " +- " + fmt(offset.sigma(1), 2) + " N is significant (" +
-              fmt(100.0 * offset.p(1) / T_max, 2) +
+    notes.add("intercept T0 = " + formatNumber(offset.p(1)) + " +- " + formatNumber(offset.sigma(1), 2) + " N is significant (" +
+              formatNumber(100.0 * offset.p(1) / T_max, 2) +
               " % of the largest thrust): tare drift or a term linear in speed");
   residualNotes("thrust fit through the origin", origin.residual, notes);
   for (const StandFile& f : files)
     if (f.rotors > 1.0)
-      notes.add("thrust is the sum of " + fmt(f.rotors) + " rotors on the stand: kT is per rotor", baseName(f.path));
+      notes.add("thrust is the sum of " + formatNumber(f.rotors) + " rotors on the stand: kT is per rotor", baseName(f.path));
   fitTorque(rows, files, o, pool, r, notes);
 
   const double x_max = x.maxCoeff();
@@ -610,13 +604,13 @@ Result identifyThrottle(const StandOptions& o) {
       const auto [v_lo, v_hi] = std::minmax_element(f.voltage_V.begin(), f.voltage_V.end());
       if (*v_lo < 0.9 * *v_hi)
         notes.add("voltage falls by more than 10 % during the sweep (supply current limit or battery sag): the speed "
-                  "map bends with it", base + " " + fmt(*v_hi, 3) + " -> " + fmt(*v_lo, 3) + " V");
+                  "map bends with it", base + " " + formatNumber(*v_hi, 3) + " -> " + formatNumber(*v_lo, 3) + " V");
     }
     if (zero_command > 0)
       notes.add("rows at zero command left out of the speed map (motor off or spinning down)",
                 base + " " + std::to_string(zero_command), zero_command);
     if (stopped > 0)
-      notes.add("rotor readings dropped: stopped or at or below the minimum speed " + fmt(o.min_speed_rad_s) +
+      notes.add("rotor readings dropped: stopped or at or below the minimum speed " + formatNumber(o.min_speed_rad_s) +
                     " rad/s",
                 base + " " + std::to_string(stopped), stopped);
   }
@@ -624,7 +618,7 @@ Result identifyThrottle(const StandOptions& o) {
   if (n < kMinRows)
     throw InputError(pool, 0, command,
                      "only " + std::to_string(n) + " rotor readings with a command and speed above " +
-                         fmt(o.min_speed_rad_s) + " rad/s; need at least " + std::to_string(kMinRows));
+                         formatNumber(o.min_speed_rad_s) + " rad/s; need at least " + std::to_string(kMinRows));
   const Eigen::VectorXd cv = vec(c), wv = vec(w);
   Eigen::MatrixXd A(static_cast<Eigen::Index>(n), 3);
   A.col(0) = cv;
@@ -634,10 +628,10 @@ Result identifyThrottle(const StandOptions& o) {
   if (!lin.full_rank) throw InputError(pool, 0, command, "the command takes one value only: no slope to fit");
   if (!(lin.p(0) > 0.0))
     throw InputError(pool, 0, command,
-                     "rotor speed does not rise with the command (slope " + fmt(lin.p(0)) + " rad/s)");
+                     "rotor speed does not rise with the command (slope " + formatNumber(lin.p(0)) + " rad/s)");
   const double G = lin.p(0), w0 = lin.p(1);
   const std::string how =
-      "LSQ w = G c + w0 (seed 001 §3.4), " + std::to_string(n) + " rotor readings, R^2 " + fmt(lin.r2);
+      "LSQ w = G c + w0 (seed 001 §3.4), " + std::to_string(n) + " rotor readings, R^2 " + formatNumber(lin.r2);
   r.estimates.push_back({"motor.throttle_gain", "throttle gain", {G}, {lin.sigma(0)}, "rad/s", how});
   r.estimates.push_back({"motor.throttle_offset", "throttle offset", {w0}, {lin.sigma(1)}, "rad/s", how});
   // Seed 001's units: rpm per throttle percent and rpm.
@@ -667,11 +661,11 @@ Result identifyThrottle(const StandOptions& o) {
     }
     const double w_top = G * c_hi + w0;
     if (std::abs(quad.p(2)) > 3.0 * quad.sigma(2) && bow > 0.02 * w_top)
-      notes.add("speed map is not linear: quadratic term " + fmt(quad.p(2)) + " +- " + fmt(quad.sigma(2), 2) +
-                " rad/s (" + fmt(std::abs(quad.p(2)) / quad.sigma(2), 3) +
-                " sigma); the quadratic departs from the line by up to " + fmt(bow) + " rad/s (" +
-                fmt(100.0 * bow / w_top, 2) + " % of the top speed " + fmt(w_top) +
-                " rad/s); residual sigma " + fmt(lin.residual_sigma) + " rad/s linear, " + fmt(quad.residual_sigma) +
+      notes.add("speed map is not linear: quadratic term " + formatNumber(quad.p(2)) + " +- " + formatNumber(quad.sigma(2), 2) +
+                " rad/s (" + formatNumber(std::abs(quad.p(2)) / quad.sigma(2), 3) +
+                " sigma); the quadratic departs from the line by up to " + formatNumber(bow) + " rad/s (" +
+                formatNumber(100.0 * bow / w_top, 2) + " % of the top speed " + formatNumber(w_top) +
+                " rad/s); residual sigma " + formatNumber(lin.residual_sigma) + " rad/s linear, " + formatNumber(quad.residual_sigma) +
                 " rad/s quadratic");
   }
   r.plots.push_back({"Rotor speed against throttle", "throttle [0..1]", "rotor speed [rad/s]",
@@ -756,11 +750,11 @@ Result identifyThrottle(const StandOptions& o) {
     r.estimates.push_back(reported("residual sigma T(cV)", byCV.residual_sigma, "N", "sqrt(RSS / (n - 2))"));
     // Both fits have two parameters on the same rows: the variance ratio compares them directly.
     const double explained = 1.0 - std::pow(byCV.residual_sigma / byC.residual_sigma, 2);
-    notes.add("thrust per rotor: residual sigma " + fmt(byC.residual_sigma) + " N from the command alone (T(c)), " +
-              fmt(byCV.residual_sigma) + " N from command times voltage (T(cV)): " +
+    notes.add("thrust per rotor: residual sigma " + formatNumber(byC.residual_sigma) + " N from the command alone (T(c)), " +
+              formatNumber(byCV.residual_sigma) + " N from command times voltage (T(cV)): " +
               (explained >= 0.0
-                   ? "the voltage explains " + fmt(100.0 * explained, 3) + " % of the residual variance of T(c)"
-                   : "the voltage does not help (residual variance " + fmt(-100.0 * explained, 3) +
+                   ? "the voltage explains " + formatNumber(100.0 * explained, 3) + " % of the residual variance of T(c)"
+                   : "the voltage does not help (residual variance " + formatNumber(-100.0 * explained, 3) +
                          " % larger; a command already compensated for battery voltage behaves so)"));
     for (std::size_t k = 0; k < tc.size(); ++k) fit_cV.push_back(byCV.p(0) * tcV[k] + byCV.p(1) * tcV[k] * tcV[k]);
     thrust_plot.series.push_back(Series{"T = a1 cV + a2 (cV)^2 at the measured V", tc, fit_cV, true});

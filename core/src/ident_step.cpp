@@ -33,12 +33,6 @@ constexpr double kSaturatedTaus = 3.0;
 constexpr std::size_t kFlatRun = 5;
 const double k63 = 1.0 - std::exp(-1.0);  // first-order response at t = tau
 
-std::string num(double x, int digits = 4) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.*g", digits, x);
-  return buf;
-}
-
 std::string lower(const std::string& s) {
   std::string out(s);
   for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -207,13 +201,13 @@ Result identifyStepFromTimes(double t0_s, double t63_s) {
     throw InputError("command line", 0, "t0/t63", "not a finite time");
   if (!(t63_s > t0_s))
     throw InputError("command line", 0, "t63",
-                     "T63 " + num(t63_s, 8) + " s must come after T0 " + num(t0_s, 8) + " s");
+                     "T63 " + formatNumber(t63_s, 8) + " s must come after T0 " + formatNumber(t0_s, 8) + " s");
   Result r;
   r.tool = "step";
   r.inputs = {"command line"};
   r.estimates.push_back({"motor.tau_up", "tau (63 % point)", {t63_s - t0_s}, {}, "s",
-                         "seed 001 §3.5 hand method: tau = T63 - T0 = " + num(t63_s, 8) + " - " +
-                             num(t0_s, 8) + " s"});
+                         "seed 001 §3.5 hand method: tau = T63 - T0 = " + formatNumber(t63_s, 8) + " - " +
+                             formatNumber(t0_s, 8) + " s"});
   r.notes.push_back("tau = T63 - T0 includes any dead time between the command and the response; "
                     "two read-off times carry no noise estimate, so no uncertainty is given");
   r.notes.push_back("written as motor.tau_up: the direction of the step is not known from two times");
@@ -273,8 +267,8 @@ Result identifyStep(const StepOptions& o) {
     t0_method = "first sample with the new command '" + c_name + "' (line " + std::to_string(tbl.lines[k]) + ")";
   } else if (o.step_time_s >= 0.0) {
     if (!(o.step_time_s > t.front() && o.step_time_s < t.back()))
-      throw InputError(file, 0, "step_time", "step time " + num(o.step_time_s, 8) + " s is outside the record (" +
-                                                 num(t.front(), 8) + " .. " + num(t.back(), 8) + " s)");
+      throw InputError(file, 0, "step_time", "step time " + formatNumber(o.step_time_s, 8) + " s is outside the record (" +
+                                                 formatNumber(t.front(), 8) + " .. " + formatNumber(t.back(), 8) + " s)");
     T0 = o.step_time_s;
     t0_method = "given";
   } else {
@@ -290,8 +284,8 @@ Result identifyStep(const StepOptions& o) {
         dep = i;
     }
     if (dep == n)
-      throw InputError(file, 0, w_name, "no step found: the speed never leaves its initial level " + num(ref) +
-                                            " rad/s by 5 noise sigmas (sigma " + num(sn, 3) + " rad/s)");
+      throw InputError(file, 0, w_name, "no step found: the speed never leaves its initial level " + formatNumber(ref) +
+                                            " rad/s by 5 noise sigmas (sigma " + formatNumber(sn, 3) + " rad/s)");
     T0 = t[dep > 0 ? dep - 1 : 0];
     t0_from_fit = true;
   }
@@ -300,7 +294,7 @@ Result identifyStep(const StepOptions& o) {
     const std::size_t i0 = firstAtOrAfter(t, T);
     if (i0 < kMinPlateau)
       throw InputError(file, tbl.lines[i0], t_name,
-                       std::to_string(i0) + " samples before the step at " + num(T, 8) +
+                       std::to_string(i0) + " samples before the step at " + formatNumber(T, 8) +
                            " s, the initial level needs " + std::to_string(kMinPlateau));
     return levelOf(w, 0, i0);
   };
@@ -308,8 +302,8 @@ Result identifyStep(const StepOptions& o) {
   const Level tail = levelOf(w, n - std::max(kMinPlateau, n / 10), n);
   const double jump = tail.mean - pre.mean;
   if (!(std::fabs(jump) > step_threshold))
-    throw InputError(file, 0, w_name, "no step found: the level changes by " + num(jump, 3) +
-                                          " rad/s, less than 5 noise sigmas (sigma " + num(sn, 3) + " rad/s)");
+    throw InputError(file, 0, w_name, "no step found: the level changes by " + formatNumber(jump, 3) +
+                                          " rad/s, less than 5 noise sigmas (sigma " + formatNumber(sn, 3) + " rad/s)");
   const double dir = jump > 0.0 ? 1.0 : -1.0;
   const std::string key = dir > 0.0 ? "motor.tau_up" : "motor.tau_down";
 
@@ -334,9 +328,9 @@ Result identifyStep(const StepOptions& o) {
   const std::size_t k4 = firstAtOrAfter(t, settled);
   if (n - k4 < 2 * kMinPlateau)
     throw InputError(file, tbl.lines.back(), t_name,
-                     "step too close to the end of the record: it ends " + num(t.back() - onset, 3) + " s (" +
-                         num((t.back() - onset) / tau, 2) + " tau) after the onset at " + num(onset, 8) +
-                         " s; the final level needs data from 4 tau (" + num(kSettledTaus * tau, 3) +
+                     "step too close to the end of the record: it ends " + formatNumber(t.back() - onset, 3) + " s (" +
+                         formatNumber((t.back() - onset) / tau, 2) + " tau) after the onset at " + formatNumber(onset, 8) +
+                         " s; the final level needs data from 4 tau (" + formatNumber(kSettledTaus * tau, 3) +
                          " s) on, at least " + std::to_string(2 * kMinPlateau) + " samples");
   // The final level is the mean of the later half of the samples from 4 tau on: the unsettled
   // remainder, e^-4 = 1.8 % of the step at 4 tau, would otherwise be several sigmas of a long
@@ -352,7 +346,7 @@ Result identifyStep(const StepOptions& o) {
   const std::vector<double> s = smooth(w, h);
   std::size_t i = std::max<std::size_t>(firstAtOrAfter(t, T0), 1);
   while (i < n && (s[i] - L) * dir < 0.0) ++i;
-  if (i == n) throw InputError(file, 0, w_name, "the speed never crosses its 63 % level " + num(L) + " rad/s");
+  if (i == n) throw InputError(file, 0, w_name, "the speed never crosses its 63 % level " + formatNumber(L) + " rad/s");
   const double T63 = t[i - 1] + (L - s[i - 1]) / (s[i] - s[i - 1]) * (t[i] - t[i - 1]);
   const double tau63 = T63 - T0;
   // sigma of T63: the level noise (smoothed sample, both plateau means) over the local slope.
@@ -372,9 +366,9 @@ Result identifyStep(const StepOptions& o) {
     if (run >= kFlatRun) {
       if (t[k] - onset < kSaturatedTaus * (T63 - onset))
         throw InputError(file, tbl.lines[k], w_name,
-                         "saturated step: the speed sits at its extreme " + num(extreme, 6) + " rad/s for " +
-                             std::to_string(run) + " samples from t = " + num(t[k], 8) + " s, only " +
-                             num((t[k] - onset) / (T63 - onset), 2) +
+                         "saturated step: the speed sits at its extreme " + formatNumber(extreme, 6) + " rad/s for " +
+                             std::to_string(run) + " samples from t = " + formatNumber(t[k], 8) + " s, only " +
+                             formatNumber((t[k] - onset) / (T63 - onset), 2) +
                              " tau63 after the onset, where a first-order response is still rising: clipped "
                              "(sensor range, ESC or supply limit); repeat with a smaller step");
       break;
@@ -385,7 +379,7 @@ Result identifyStep(const StepOptions& o) {
   const std::string onset_how = t0_from_fit ? "onset fitted" : fit_onset ? "dead time fitted" : "no dead time";
   r.estimates.push_back({key, "tau (fit)", {tau}, {s_tau}, "s",
                          "first-order LSQ fit (Levenberg-Marquardt, " + onset_how + "), " + std::to_string(n) +
-                             " points, RMS residual " + num(fit.rms, 3) + " rad/s"});
+                             " points, RMS residual " + formatNumber(fit.rms, 3) + " rad/s"});
   r.estimates.push_back({"", "tau (63 % point)", {tau63}, {s_tau63}, "s",
                          "T63 - T0, first crossing of w0 + 0.632 (w1 - w0) by a " + std::to_string(2 * h + 1) +
                              "-sample centred mean (seed 001 §3.5)"});
@@ -403,18 +397,18 @@ Result identifyStep(const StepOptions& o) {
   if (fit_onset && !t0_from_fit) {
     const double Td = onset - T0, sTd = std::sqrt(fit.cov(3, 3));
     if (Td > 3.0 * sTd)
-      r.notes.push_back("dead time " + num(Td, 3) + " s: the 63 % point reads tau + Td (" + num(tau63, 3) +
+      r.notes.push_back("dead time " + formatNumber(Td, 3) + " s: the 63 % point reads tau + Td (" + formatNumber(tau63, 3) +
                         " s); the preset's first-order motor has no delay, so " + key +
                         " takes the fit's tau and the delay is not in the fragment");
     else if (Td < -3.0 * sTd)
-      r.notes.push_back("the response starts " + num(-Td, 3) +
+      r.notes.push_back("the response starts " + formatNumber(-Td, 3) +
                         " s before the command changes: the command is logged late");
   }
   if (t0_from_fit)
     r.notes.push_back("no command column and no step time: T0 is the fitted onset, so a dead time "
                       "cannot be told apart from T0 and both methods exclude it");
   if (sn > 0.0 && fit.rms > 1.5 * sn)
-    r.notes.push_back("fit residual RMS " + num(fit.rms, 3) + " rad/s is " + num(fit.rms / sn, 2) +
+    r.notes.push_back("fit residual RMS " + formatNumber(fit.rms, 3) + " rad/s is " + formatNumber(fit.rms / sn, 2) +
                       " times the sample noise: the response is not first order (or the noise is "
                       "coloured), and the fit's sigma is too small");
 

@@ -14,17 +14,11 @@
 namespace rb::ident {
 namespace {
 
-std::string num(double x, int digits) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.*g", digits, x);
-  return buf;
-}
-
 // A TOML number or array of numbers.
 std::string tomlValue(const std::vector<double>& v, int digits) {
-  if (v.size() == 1) return num(v[0], digits);
+  if (v.size() == 1) return formatNumber(v[0], digits);
   std::string s = "[";
-  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + num(v[i], digits);
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + formatNumber(v[i], digits);
   return s + "]";
 }
 
@@ -47,13 +41,19 @@ std::string joined(const std::vector<std::string>& v) {
 std::string plusMinus(const Estimate& e) {
   std::string s;
   for (std::size_t i = 0; i < e.value.size(); ++i) {
-    s += (i ? ", " : "") + num(e.value[i], 6);
-    if (i < e.sigma.size()) s += " +- " + num(e.sigma[i], 2);
+    s += (i ? ", " : "") + formatNumber(e.value[i], 6);
+    if (i < e.sigma.size()) s += " +- " + formatNumber(e.sigma[i], 2);
   }
   return e.value.size() > 1 ? "[" + s + "]" : s;
 }
 
 }  // namespace
+
+std::string formatNumber(double x, int digits) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.*g", digits, x);
+  return buf;
+}
 
 const Estimate* Result::find(const std::string& label) const {
   for (const Estimate& e : estimates)

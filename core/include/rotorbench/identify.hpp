@@ -54,6 +54,8 @@ struct Result {
 /// key, and the reported-only estimates as comments. Loaded by loadVehicle(..., fragments).
 /// `date` is ISO (YYYY-MM-DD); pass it in so that output is reproducible in tests.
 std::string fragmentToml(const Result& r, const std::string& date);
+/// A number as printf "%.*g" with `digits` significant digits, for summaries and notes.
+std::string formatNumber(double x, int digits = 4);
 /// Today's date (UTC) as YYYY-MM-DD, for the fragment's source fields.
 std::string todayIso();
 /// Write text via a temporary file and a rename, so that an existing file is never left
