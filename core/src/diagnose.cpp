@@ -103,6 +103,12 @@ GapMetrics pooledGap(const std::vector<Prediction>& ps, const std::string& c,
   return gapMetrics(m, p, logs ? std::sqrt(noise2 / logs) : 0.0);
 }
 
+// Spread (std) of a measured channel over logs: the unit its residuals are normalised by.
+double signalSpread(const std::vector<Prediction>& ps, const std::string& c) {
+  const double s = pooledGap(ps, c).rmse_mean;  // RMSE of predicting the mean = std of the signal
+  return s > 0.0 && std::isfinite(s) ? s : 1.0;
+}
+
 ChannelGap channelGap(const std::string& c, const GapMetrics& before, const GapMetrics& after) {
   ChannelGap g;
   g.channel = c;
@@ -231,15 +237,7 @@ CandidateResult evaluateCandidate(Context& ctx, const Candidate& c) {
       cr.reason = "the logs lack the inputs or rotor speeds a motor replay needs; " + c.experiment;
       return cr;
     }
-    for (const std::string& ch : chans) {
-      double s2 = 0.0, m = 0.0;
-      std::size_t n = 0;
-      for (const Prediction& p : nominal_train)
-        for (const double x : p.measured.at(ch))
-          if (std::isfinite(x)) m += x, s2 += x * x, ++n;
-      const double mean = n ? m / n : 0.0;
-      ctx.sigma[ch] = n > 1 ? std::max(1e-9, std::sqrt(std::max(0.0, s2 / n - mean * mean))) : 1.0;
-    }
+    for (const std::string& ch : chans) ctx.sigma[ch] = signalSpread(nominal_train, ch);
   } else {
     nominal_hold = ctx.hold_nominal;
   }
@@ -253,7 +251,17 @@ CandidateResult evaluateCandidate(Context& ctx, const Candidate& c) {
     cr.reason = "fit failed: " + fit.message;
     return cr;
   }
-  cr.train_cost_before = fit.cost_nominal;
+  // A switch-only candidate has nothing to fit, so its "nominal" cost is already the cost with
+  // the switch on; the nominal model's own training cost is the one to compare with.
+  double cost_off = fit.cost_nominal;
+  if (c.params.empty()) {
+    std::vector<double> r;
+    ctx.residuals(c.needs == Needs::Motor ? nominal_train : ctx.train_nominal, chans, &r);
+    cost_off = 0.0;
+    for (const double x : r)
+      if (std::isfinite(x)) cost_off += 0.5 * x * x;
+  }
+  cr.train_cost_before = cost_off;
   cr.train_cost_after = fit.cost;
   cr.bic = bic(fit.cost, fit.residuals, c.params.size());
   bool significant = c.params.empty();
@@ -286,7 +294,6 @@ CandidateResult evaluateCandidate(Context& ctx, const Candidate& c) {
     cr.reason = "the fitted model cannot replay the held-out logs";
     return cr;
   }
-  double moved = 0.0;
   for (const std::string& ch : chans) {
     const std::vector<LogData>* raws = c.needs == Needs::Motor ? nullptr : &ctx.holdout;
     const ChannelGap g = channelGap(ch, pooledGap(nominal_hold, ch, raws, ctx.o.smoothing_s),
@@ -301,7 +308,7 @@ CandidateResult evaluateCandidate(Context& ctx, const Candidate& c) {
   if (d) cr.heldout_reduction_pct = 100.0 * (d->before.rmse - d->after.rmse) / d->before.rmse;
   // How much the candidate moves the prediction at all (identifiability of a switch or a fit
   // that stayed at nominal): training cost change relative to the residual count.
-  moved = std::fabs(fit.cost_nominal - fit.cost) / std::max<double>(1.0, static_cast<double>(fit.residuals));
+  const double moved = std::fabs(cost_off - fit.cost) / std::max<double>(1.0, static_cast<double>(fit.residuals));
   // The reduction that counts: the share of the dominant channel's gap above its noise floor.
   const double closed = d && std::isfinite(d->closed_pct) ? d->closed_pct / 100.0 : 0.0;
   const bool conditioned = std::isfinite(fit.condition) && fit.condition < 1e12;
@@ -348,10 +355,8 @@ DiagnosisResult diagnoseData(const Vehicle& nominal, const LogSet& data, const D
   if (!ctx.train_eq.evaluate(nominal, &ctx.train_nominal) || !ctx.hold_eq.evaluate(nominal, &ctx.hold_nominal))
     throw InputError(nominal.source_file, 0, "vehicle", "the nominal model cannot be evaluated");
   // Normalisation per channel: the measured training signal's spread.
-  for (const std::string& c : channelsOf(Needs::Airframe, ctx.hold_nominal[0], ctx.n_rotors)) {
-    const GapMetrics g = pooledGap(ctx.train_nominal, c);
-    ctx.sigma[c] = g.rmse_mean > 0.0 && std::isfinite(g.rmse_mean) ? g.rmse_mean : 1.0;
-  }
+  for (const std::string& c : channelsOf(Needs::Airframe, ctx.hold_nominal[0], ctx.n_rotors))
+    ctx.sigma[c] = signalSpread(ctx.train_nominal, c);
   // 3. Where: the nominal held-out gap per channel (equation error and output error).
   double worst = -1.0;
   for (const std::string& c : channelsOf(Needs::Airframe, ctx.hold_nominal[0], ctx.n_rotors)) {
