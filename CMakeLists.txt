@@ -14,6 +14,8 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(ROTORBENCH_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(ROTORBENCH_BUILD_BENCHMARKS "Build the Google Benchmark executable" ON)
 option(ROTORBENCH_BUILD_GUI "Build the interactive workbench (Dear ImGui, GLFW, OpenGL)" ON)
+option(ROTORBENCH_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(ROTORBENCH_FUZZ "Build the libFuzzer targets (needs clang: CXX=clang++)" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(tomlplusplus REQUIRED)
@@ -23,11 +25,26 @@ find_package(Ceres 2.1 REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 
+# Sanitizer build (issue 6): every target, the tests included, is instrumented; a UB report
+# aborts the test (no recovery) so that CI fails on it instead of printing and passing.
+if(ROTORBENCH_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+# libFuzzer build (issue 6): coverage instrumentation everywhere, the fuzzer's main only in the
+# fuzz_* targets (tests/fuzz/CMakeLists.txt). Used with ROTORBENCH_SANITIZE=ON.
+if(ROTORBENCH_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "ROTORBENCH_FUZZ needs clang (configure with CXX=clang++)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+
 # Link-time optimisation lets the small model functions (quaternion algebra, motor equations)
 # inline into the derivative across translation units: about 1.4x faster steps.
 include(CheckIPOSupported)
 check_ipo_supported(RESULT ROTORBENCH_IPO OUTPUT ipo_msg LANGUAGES CXX)
-if(ROTORBENCH_IPO AND CMAKE_BUILD_TYPE STREQUAL "Release")
+if(ROTORBENCH_IPO AND CMAKE_BUILD_TYPE STREQUAL "Release" AND NOT ROTORBENCH_SANITIZE AND NOT ROTORBENCH_FUZZ)
   set(CMAKE_INTERPROCEDURAL_OPTIMIZATION ON)
   # GCC 12 reports false -Wstringop-overflow/-Wrestrict in libstdc++ string code at LTO time.
   add_link_options(-Wno-stringop-overflow -Wno-restrict)
@@ -42,3 +59,4 @@ if(ROTORBENCH_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+

@@ -2,6 +2,9 @@
 
 #include "cmd_diagnose.hpp"
 #include "cmd_log.hpp"
+#include "cmd_soak.hpp"
+
+#include "rotorbench/alog_map.hpp"
 
 #include <atomic>
 #include <cmath>
@@ -101,9 +104,26 @@ void printSummary(const rb::Vehicle& v, const rb::Maneuver& m, const rb::Simulat
 
 int cmdRun(const Options& o) {
   const rb::Vehicle v = loadWithEffects(o.vehicle, o);
-  const rb::Maneuver m = rb::loadManeuver(o.maneuver);
   rb::Simulation sim;
-  const std::string err = sim.init(v, m, runOptions(o));
+  rb::LogData replay;
+  std::string err;
+  if (!o.replay_log.empty()) {
+    rb::alog::MapOptions mo;
+    mo.mapping = o.replay_mapping;
+    mo.vehicle = v.name;
+    mo.session = o.session;
+    const rb::ImportedLog im = rb::alog::importAnyLog(o.replay_log, mo);
+    for (const std::string& n : im.notes)
+      if (n.rfind("assumed:", 0) == 0) std::printf("note      %s\n", n.c_str());
+    std::size_t dropped = 0;
+    replay = rb::inputSpan(im.log, v.motor.input, v.n_rotors, &dropped);
+    if (dropped)
+      std::printf("note      %zu of %zu rows before or after the span with every input left out of the replay\n", dropped,
+                  im.log.rows);
+    err = rb::startReplay(&sim, v, replay, runOptions(o));
+  }
+  const rb::Maneuver m = o.replay_log.empty() ? rb::loadManeuver(o.maneuver) : sim.maneuver();
+  if (o.replay_log.empty()) err = sim.init(v, m, runOptions(o));
   if (!err.empty()) {
     std::fprintf(stderr, "error: %s\n", err.c_str());
     return 2;
@@ -118,7 +138,8 @@ int cmdRun(const Options& o) {
       return 2;
     }
   }
-  const rb::RunSummary s = rb::runSimulation(&sim, o.out.empty() ? nullptr : &log);
+  const rb::RunSummary s = o.replay_log.empty() ? rb::runSimulation(&sim, o.out.empty() ? nullptr : &log)
+                                             : rb::runReplay(&sim, replay, o.out.empty() ? nullptr : &log);
   log.close();
   printSummary(v, m, sim, s, o.out);
   if (s.diverged) {
@@ -278,6 +299,11 @@ void addCommands(CLI::App& app, Options* o) {
   o->run = app.add_subcommand("run", "simulate a maneuver and write a Log CSV v1 file");
   addModelOptions(o->run, o);
   o->run->add_option("--maneuver", o->maneuver, "maneuver preset name or TOML file")->capture_default_str();
+  o->run->add_option("--replay", o->replay_log,
+                     "replay this log's inputs open loop instead of a maneuver: Log CSV v1, a CSV with --mapping, "
+                     "or a PX4 .ulg / ArduPilot .bin / Betaflight .bbl");
+  o->run->add_option("--mapping", o->replay_mapping, "mapping for --replay (CSV: required; autopilot log: optional)");
+  o->run->add_option("--session", o->session, "blackbox session for --replay (1-based)");
   o->run->add_option("--out", o->out, "log CSV v1 file to write");
   o->run->add_option("--dt", o->dt, "integration step [s]")->capture_default_str();
   o->run->add_option("--integrator", o->integrator, "rk4 | euler | dopri5")->capture_default_str();
@@ -307,6 +333,7 @@ void addCommands(CLI::App& app, Options* o) {
   addIdentifyCommand(app);
   addLogCommand(app);
   addDiagnoseCommands(app);
+  addSoakCommand(app);
 }
 
 int dispatch(CLI::App&, const Options& o) {
@@ -318,6 +345,7 @@ int dispatch(CLI::App&, const Options& o) {
   if (identifyParsed()) return cmdIdentify();
   if (logParsed()) return cmdLog();
   if (diagnoseParsed()) return cmdDiagnose();
+  if (soakParsed()) return cmdSoak();
   return cmdGui(o);  // no subcommand: the workbench
 }
 

@@ -9,6 +9,9 @@ namespace rbapp {
 struct Options {
   std::string vehicle = "enroute_qc730";
   std::string maneuver = "hover";
+  std::string replay_log;      // run --replay LOG: replay its inputs instead of a maneuver
+  std::string replay_mapping;  // --mapping for a CSV (or an autopilot [autopilot] file)
+  int session = 0;             // blackbox session
   std::string out;
   std::string integrator = "rk4";
   double dt = 1e-4;

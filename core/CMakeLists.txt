@@ -29,8 +29,9 @@ add_library(rotorbench_core
   src/diag_replay.cpp
   src/log_import.cpp
 )
-# Identification tools (issue 5): one source per tool, added as they are written.
-foreach(s ident_inertia ident_stand ident_step ident_prop)
+# Identification tools (issue 5) and autopilot-log readers (issue 7): one source per tool or
+# format, added as they are written.
+foreach(s ident_inertia ident_stand ident_step ident_prop soak alog alog_ulog alog_dataflash alog_blackbox alog_map)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/${s}.cpp)
     target_sources(rotorbench_core PRIVATE src/${s}.cpp)
   endif()

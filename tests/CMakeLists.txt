@@ -8,7 +8,8 @@ set(ROTORBENCH_TESTS
   test_metrics test_sim test_presets test_vehicle_io test_maneuver test_log_csv test_allocation
   test_cli test_realtime test_table_csv test_identify test_ident_inertia test_ident_stand
   test_ident_step test_ident_prop test_diag_fit test_diag_candidates test_diagnose test_diag_metrics test_log_import
-  test_diag_report test_diag_replay)
+  test_diag_report test_diag_replay test_alog test_alog_ulog test_alog_dataflash test_alog_blackbox test_alog_map
+  test_bad_input test_soak)
 foreach(t IN LISTS ROTORBENCH_TESTS)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${t}.cpp)
     add_executable(${t} ${t}.cpp)
@@ -21,10 +22,17 @@ foreach(t IN LISTS ROTORBENCH_TESTS)
   endif()
 endforeach()
 
+# Fuzz targets: replayed over their regression inputs in every build, fuzzed in the clang one.
+add_subdirectory(fuzz)
+
 if(ROTORBENCH_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_step.cpp)
     add_executable(rotorbench_bench bench_step.cpp)
+    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_alog.cpp)
+      target_sources(rotorbench_bench PRIVATE bench_alog.cpp)
+      target_compile_definitions(rotorbench_bench PRIVATE ROTORBENCH_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+    endif()
     target_link_libraries(rotorbench_bench PRIVATE rotorbench_core benchmark::benchmark)
   endif()
 endif()

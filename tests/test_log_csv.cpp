@@ -113,7 +113,11 @@ TEST_F(LogCsv, RoundTripClosedLoopThrottle) {
   const std::string p = path("cl.csv");
   rb::LogCsvWriter w;
   ASSERT_EQ(w.open(p, {}, 4, rb::InputKind::Throttle, true), "");
-  for (int k = 0; k < 10; ++k) w.write(makeRow(k));
+  for (int k = 0; k < 10; ++k) {
+    rb::LogRow r = makeRow(k);
+    r.u /= 20.0;  // throttle is a fraction 0..1 (the reader refuses anything else as a unit slip)
+    w.write(r);
+  }
   w.close();
   EXPECT_FALSE(w.isOpen());
   const rb::LogData d = rb::readLogCsv(p);

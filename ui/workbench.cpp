@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "rotorbench/alog_map.hpp"
 #include "rotorbench/control.hpp"
 #include "rotorbench/io_error.hpp"
 #include "rotorbench/vehicle_io.hpp"
@@ -284,10 +285,13 @@ std::string Workbench::loadOverlay(const std::string& path, const std::string& m
   rb::LogData d;
   std::vector<std::string> import_notes;
   try {
-    if (mapping.empty()) {
+    if (mapping.empty() && !rb::alog::isAutopilotLog(path)) {
       d = rb::readLogCsv(path);
     } else {
-      rb::ImportedLog im = rb::importLog(path, mapping);
+      rb::alog::MapOptions mo;
+      mo.mapping = mapping;
+      mo.vehicle = vehicle_name_;  // autopilot logs: number the motors as the loaded preset's rotors
+      rb::ImportedLog im = rb::alog::importAnyLog(path, mo);
       // The mapping numbers the rotors as its vehicle preset: replay on that vehicle.
       if (!im.vehicle.empty() && im.vehicle != vehicle_name_) {
         const std::string err = loadVehicle(im.vehicle);

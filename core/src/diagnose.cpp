@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "rotorbench/alog_map.hpp"
 #include "rotorbench/diag_candidates.hpp"
 #include "rotorbench/diag_fit.hpp"
 #include "rotorbench/diag_metrics.hpp"
@@ -484,8 +485,10 @@ DiagnosisResult diagnoseData(const Vehicle& nominal, const LogSet& data, const D
 DiagnosisResult diagnose(const DiagnoseOptions& o) {
   const Vehicle v = loadVehicle(o.vehicle, {}, o.fragments);
   const auto load = [&](const std::string& f) {
-    if (o.mapping.empty()) return readLogCsv(f);
-    return importLog(f, o.mapping).log;
+    alog::MapOptions mo;
+    mo.mapping = o.mapping;
+    mo.vehicle = o.vehicle;
+    return alog::importAnyLog(f, mo).log;
   };
   if (o.logs.empty()) throw InputError("", 0, "--log", "give at least one log");
   if (!(o.split > 0.05 && o.split < 0.95)) throw InputError("", 0, "--split", "must be between 0.05 and 0.95");

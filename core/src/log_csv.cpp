@@ -116,9 +116,54 @@ std::vector<std::string> splitCsv(const std::string& line) {
   }
   return out;
 }
+
+// Plausibility bounds of Log CSV v1 channels (SI). A value outside is a unit error at the
+// source (the usual ones are named in the hint), never a flight: refusing it is the only way
+// not to fit a model to deg/s read as rad/s.
+struct ChannelLimit {
+  double lo, hi;
+  const char* unit;
+  const char* hint;
+};
+
+std::string limitText(const ChannelLimit& l) {
+  char b[96];
+  std::snprintf(b, sizeof b, "%g..%g %s", l.lo, l.hi, l.unit);
+  return b;
+}
+
+bool hasPrefix(const std::string& c, const char* pre) {
+  const std::size_t L = std::strlen(pre);
+  return c.size() == L + 1 && c.compare(0, L, pre) == 0;
+}
+
+const ChannelLimit* channelLimit(const std::string& c) {
+  // 250 rad/s: past the simulator's divergence threshold (RunOptions, 200 rad/s) and seven times
+  // the range of the usual MEMS gyros (2000 deg/s = 35 rad/s), so a file our own diverged run
+  // wrote still reads; rates in deg/s beyond it are caught.
+  static const ChannelLimit rate{-250.0, 250.0, "rad/s", "deg/s logged as rad/s?"};
+  // 1e4 rad/s = 95 000 rpm, above any multirotor motor; hover speeds in rpm are 5000-30 000.
+  static const ChannelLimit speed{-1e4, 1e4, "rad/s", "rpm logged as rad/s?"};
+  static const ChannelLimit throttle{-0.05, 1.05, "(fraction)", "throttle is a fraction 0..1: percent or PWM logged?"};
+  static const ChannelLimit volt{-100.0, 100.0, "V", "mV logged as V?"};
+  static const ChannelLimit tilt{-3.3, 3.3, "rad", "degrees logged as rad?"};  // |phi|, |theta| <= pi
+  static const ChannelLimit accel{-2000.0, 2000.0, "m/s^2", "specific force over 200 g: mm/s^2 or raw counts logged?"};
+  static const ChannelLimit vel{-300.0, 300.0, "m/s", "speed over 300 m/s: mm/s or cm/s logged?"};
+  static const ChannelLimit thrust{-1e4, 1e4, "N", "thrust over 10 kN: grams or mN logged as N?"};
+  if (c == "p" || c == "q" || c == "r" || c == "p_sp" || c == "q_sp" || c == "r_sp") return &rate;
+  if (c == "phi" || c == "theta" || c == "phi_sp" || c == "theta_sp") return &tilt;
+  if (c == "ax" || c == "ay" || c == "az") return &accel;
+  if (c == "vx" || c == "vy" || c == "vz") return &vel;
+  if (c == "vbat" || hasPrefix(c, "u")) return &volt;
+  if (hasPrefix(c, "w") || hasPrefix(c, "wcmd")) return &speed;
+  if (hasPrefix(c, "thr") || hasPrefix(c, "duty")) return &throttle;
+  if (hasPrefix(c, "T")) return &thrust;
+  return nullptr;
+}
 }  // namespace
 
 LogData readLogCsv(const std::string& path) {
+  checkFileSize(path, kMaxLogFileBytes, "a log");
   std::ifstream f(path, std::ios::binary);
   if (!f) throw InputError(path, 0, "", "cannot open file");
   {
@@ -143,8 +188,10 @@ LogData readLogCsv(const std::string& path) {
   std::vector<int> slot;  // header index -> recognised column index or -1
   std::vector<std::vector<double>*> cols;
   std::size_t t_cell = 0;  // header index of the t column
+  std::vector<const ChannelLimit*> limits;  // header index -> plausibility bound or null
   while (std::getline(f, line)) {
     ++ln;
+    if (ln == 1 && line.compare(0, 3, "\xEF\xBB\xBF") == 0) line.erase(0, 3);  // UTF-8 byte-order mark (spreadsheet export)
     if (line.find('\0') != std::string::npos) throw InputError(path, ln, "", "binary data (NUL byte), not a CSV file");
     if (line.empty() || line == "\r") continue;
     if (header.empty() && line[0] == '#') {
@@ -158,6 +205,11 @@ LogData readLogCsv(const std::string& path) {
       continue;
     }
     if (header.empty()) {
+      if (line.find(',') == std::string::npos)
+        for (const char* dl : {";", "\t"})
+          if (line.find(dl) != std::string::npos)
+            throw InputError(path, ln, "", std::string("cells separated by '") + (dl[0] == '\t' ? "\\t" : dl) +
+                                               "': Log CSV v1 separates them by ','");
       for (unsigned char ch : line)
         if ((ch < 0x20 && ch != '\t' && ch != '\r') || ch == 0x7f)
           throw InputError(path, ln, "", "binary data, not a CSV file");
@@ -181,8 +233,10 @@ LogData readLogCsv(const std::string& path) {
           slot.push_back(-1);
         }
       }
-      for (std::size_t i = 0; i < header.size(); ++i)
+      for (std::size_t i = 0; i < header.size(); ++i) {
         if (header[i] == "t") t_cell = i;
+        limits.push_back(slot[i] >= 0 ? channelLimit(header[i]) : nullptr);
+      }
       if (!d.has("t")) throw InputError(path, ln, "t", "missing time column 't'");
       continue;
     }
@@ -201,8 +255,20 @@ LogData readLogCsv(const std::string& path) {
           throw InputError(path, ln, header[i], "\"" + cells[i] + "\" is not a number");
         if (!std::isfinite(v))
           throw InputError(path, ln, header[i], "\"" + cells[i] + "\" is not finite (leave the cell empty for missing)");
+        if (const ChannelLimit* lim = limits[i]; lim && !(v >= lim->lo && v <= lim->hi))
+          throw InputError(path, ln, header[i], "\"" + cells[i] + "\" is outside " + limitText(*lim) + ": " + lim->hint);
       }
       cols[static_cast<std::size_t>(slot[i])]->push_back(v);
+    }
+    if (d.has("qw") && d.has("qx") && d.has("qy") && d.has("qz")) {
+      // q_WB is a unit quaternion; a norm off by more than 1 % is a wrong column or order.
+      const double n = std::sqrt(d.data["qw"].back() * d.data["qw"].back() + d.data["qx"].back() * d.data["qx"].back() +
+                                 d.data["qy"].back() * d.data["qy"].back() + d.data["qz"].back() * d.data["qz"].back());
+      if (std::abs(n - 1.0) > 0.01) {
+        char b[64];
+        std::snprintf(b, sizeof b, "%.4g", n);
+        throw InputError(path, ln, "qw", std::string("quaternion norm ") + b + ", not 1 (q_WB must be a unit quaternion)");
+      }
     }
     const std::vector<double>& t = d.data["t"];
     if (std::isnan(t.back())) throw InputError(path, ln, "t", "time is missing");

@@ -474,6 +474,7 @@ Mapping readMapping(const std::string& path) {
 // ---------------------------------------------------------------- reading a source file
 
 std::string readText(const std::string& path) {
+  checkFileSize(path, kMaxLogFileBytes, "a log");
   std::ifstream f(path, std::ios::binary);
   if (!f) throw InputError(path, 0, "", "cannot open file");
   std::ostringstream ss;
@@ -484,6 +485,8 @@ std::string readText(const std::string& path) {
 NumericTable readSource(const std::string& path, bool header) {
   CsvReadOptions o;
   o.min_rows = 2;
+  o.max_bytes = kMaxLogFileBytes;
+  o.max_bytes_what = "a log";
   if (header) return readNumericCsv(path, o);
   // Headerless: name the columns "column K" after the cell count of the first data line.
   const std::string text = readText(path);
@@ -944,6 +947,31 @@ TimeOffset peakOf(const std::vector<double>& r, int L, double dt, bool refine) {
 std::vector<TimeOffset> estimateTimeOffsets(const LogData& d, const std::vector<Eigen::Vector3d>& r_B,
                                             double max_lag_s) {
   std::vector<TimeOffset> out;
+  // Autopilot logs put slow channels (ESC telemetry) on the gyro's clock with missing rows before
+  // and after their span: use the longest run of rows where every channel used here is present.
+  {
+    std::vector<const std::vector<double>*> used;
+    for (const std::string& c : d.columns)
+      if (c == "p" || c == "q" || c == "r" || c.rfind("w", 0) == 0 || c.rfind("u", 0) == 0 || c.rfind("thr", 0) == 0 ||
+          c.rfind("duty", 0) == 0)
+        used.push_back(&d.col(c));
+    std::size_t best_a = 0, best_n = 0, a = 0;
+    for (std::size_t k = 0; k <= d.rows; ++k) {
+      bool ok = k < d.rows;
+      for (std::size_t j = 0; ok && j < used.size(); ++j) ok = !std::isnan((*used[j])[k]);
+      if (ok) continue;
+      if (k - a > best_n) best_n = k - a, best_a = a;
+      a = k + 1;
+    }
+    if (best_n < d.rows && best_n >= 10) {
+      LogData part;
+      part.columns = d.columns;
+      part.rows = best_n;
+      for (const auto& [name, v] : d.data)
+        part.data[name].assign(v.begin() + static_cast<long>(best_a), v.begin() + static_cast<long>(best_a + best_n));
+      return estimateTimeOffsets(part, r_B, max_lag_s);
+    }
+  }
   const LogTiming tm = logTiming(d);
   if (!(tm.median_dt_s > 0) || d.rows < 10) return out;
   Grid g;

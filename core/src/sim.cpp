@@ -1,6 +1,7 @@
 #include "rotorbench/sim.hpp"
 
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 namespace rb {
@@ -279,7 +280,7 @@ std::vector<ChannelMetrics> maneuverMetrics(const Maneuver& man, const std::vect
   return out;
 }
 
-RunSummary runSimulation(Simulation* sim, LogCsvWriter* log) {
+RunSummary runSimulation(Simulation* sim, LogCsvWriter* log, const std::function<void()>& before_step) {
   RunSummary s;
   const Vehicle& v = sim->model().vehicle();
   const long every = std::max<long>(1, std::lround(1.0 / (sim->options().log_rate_Hz * sim->options().dt_s)));
@@ -309,8 +310,11 @@ RunSummary runSimulation(Simulation* sim, LogCsvWriter* log) {
     }
   };
   record(sim->sample());
-  while (sim->step())
+  while (true) {
+    if (before_step) before_step();
+    if (!sim->step()) break;
     if (sim->steps() % every == 0) record(sim->sample());
+  }
   record(sim->sample());  // the final state (end of run or last good state) is always logged
   if (log) log->flush();
   s.diverged = sim->diverged();
@@ -321,6 +325,103 @@ RunSummary runSimulation(Simulation* sim, LogCsvWriter* log) {
   s.climb_rate_end_m_s = -sim->state().v_W()[2];
   s.metrics = maneuverMetrics(man, ts, ys);
   return s;
+}
+
+namespace {
+std::string inputFamily(InputKind k) {
+  switch (k) {
+    case InputKind::Voltage: return "u";
+    case InputKind::Throttle: return "thr";
+    case InputKind::Duty: return "duty";
+    case InputKind::Speed: return "wcmd";
+    case InputKind::Thrust: return "T";
+  }
+  return "u";
+}
+}  // namespace
+
+LogData inputSpan(const LogData& log, InputKind k, int n_rotors, std::size_t* dropped) {
+  const std::string fam = inputFamily(k);
+  const auto complete = [&](std::size_t r) {
+    for (int i = 1; i <= n_rotors; ++i) {
+      const std::string c = fam + std::to_string(i);
+      if (!log.has(c) || std::isnan(log.col(c)[r])) return false;
+    }
+    return true;
+  };
+  std::size_t a = 0, b = log.rows;
+  while (a < b && !complete(a)) ++a;
+  while (b > a && !complete(b - 1)) --b;
+  if (dropped) *dropped = log.rows - (b - a);
+  if (a == 0 && b == log.rows) return log;
+  LogData out;
+  out.file = log.file;
+  out.meta = log.meta;
+  out.columns = log.columns;
+  out.ignored_columns = log.ignored_columns;
+  out.rows = b - a;
+  for (const auto& [name, v] : log.data) out.data[name].assign(v.begin() + static_cast<long>(a), v.begin() + static_cast<long>(b));
+  return out;
+}
+
+std::string startReplay(Simulation* sim, const Vehicle& v, const LogData& log, const RunOptions& o) {
+  const std::string fam = inputFamily(v.motor.input);
+  if (log.rows < 2) return log.file + ": fewer than 2 rows: nothing to replay";
+  for (int i = 1; i <= v.n_rotors; ++i) {
+    const std::string c = fam + std::to_string(i);
+    if (!log.has(c))
+      return log.file + ": " + c + ": missing: replaying on " + v.name + " (" + toString(v.motor.input) + " input) needs " +
+             fam + "1.." + fam + std::to_string(v.n_rotors);
+    const std::vector<double>& x = log.col(c);
+    for (std::size_t k = 0; k < log.rows; ++k)
+      if (std::isnan(x[k])) return log.file + ": row " + std::to_string(k + 1) + ": " + c + ": empty input cell: cannot replay";
+  }
+  const std::vector<double>& t = log.col("t");
+  Maneuver m;
+  m.name = "replay";
+  m.description = "open-loop replay of " + log.file;
+  m.duration_s = t.back() - t.front();
+  m.initial_altitude_m = 10.0;
+  std::string err = sim->init(v, m, o);
+  if (!err.empty()) return err;
+  State x = sim->state();
+  const auto at0 = [&](const char* c) { return log.has(c) ? log.col(c)[0] : std::numeric_limits<double>::quiet_NaN(); };
+  const Quat4 q(at0("qw"), at0("qx"), at0("qy"), at0("qz"));
+  const Eigen::Vector3d eul(at0("phi"), at0("theta"), at0("psi"));
+  if (q.allFinite()) x.q_WB() = q.normalized();
+  else if (eul.allFinite()) x.q_WB() = euler321ToQuat(eul);
+  const Eigen::Vector3d w(at0("p"), at0("q"), at0("r"));
+  if (w.allFinite()) x.omega_B() = w;
+  const Eigen::Vector3d vel(at0("vx"), at0("vy"), at0("vz"));
+  if (vel.allFinite()) x.v_W() = vel;
+  for (int i = 0; i < v.n_rotors; ++i) {
+    const double wi = at0(("w" + std::to_string(i + 1)).c_str());
+    if (std::isfinite(wi)) x.w()[i] = wi;
+  }
+  err = sim->setState(x);
+  if (!err.empty()) return log.file + ": first row: " + err;
+  return "";
+}
+
+RunSummary runReplay(Simulation* sim, const LogData& log, LogCsvWriter* out) {
+  const std::string fam = inputFamily(sim->model().vehicle().motor.input);
+  const int n = sim->model().nRotors();
+  std::array<const std::vector<double>*, kMaxRotors> cols{};
+  for (int i = 0; i < n; ++i) cols[static_cast<std::size_t>(i)] = &log.col(fam + std::to_string(i + 1));
+  const std::vector<double>& t = log.col("t");
+  std::size_t k = 0;
+  bool first = true;
+  RotorArray u = RotorArray::Zero();
+  return runSimulation(sim, out, [&] {
+    // Zero-order hold: the row whose time has been reached (log time relative to its first row).
+    const double tl = t.front() + sim->time();
+    bool moved = first;
+    while (k + 1 < t.size() && t[k + 1] <= tl + 1e-12) ++k, moved = true;
+    if (!moved) return;
+    first = false;
+    for (int i = 0; i < n; ++i) u[i] = (*cols[static_cast<std::size_t>(i)])[k];
+    sim->setManualInputs(u);
+  });
 }
 
 }  // namespace rb

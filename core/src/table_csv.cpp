@@ -229,14 +229,9 @@ const std::vector<double>& NumericTable::requireIncreasing(const std::string& na
 }
 
 NumericTable readNumericCsv(const std::string& path, const CsvReadOptions& o) {
-  std::ifstream f(path, std::ios::binary | std::ios::ate);
+  checkFileSize(path, o.max_bytes, o.max_bytes_what);
+  std::ifstream f(path, std::ios::binary);
   if (!f) throw InputError(path, 0, "", "cannot open file");
-  const std::streamoff size = f.tellg();
-  if (size < 0) throw InputError(path, 0, "", "cannot read file");
-  if (static_cast<std::size_t>(size) > o.max_bytes)
-    throw InputError(path, 0, "", "file is " + std::to_string(size >> 20) + " MiB, more than the " +
-                                      std::to_string(o.max_bytes >> 20) + " MiB accepted for rig data");
-  f.seekg(0);
   return parse(f, path, o);
 }
 

@@ -69,12 +69,16 @@ bool finite(const Eigen::MatrixXd& m) { return m.allFinite(); }
 std::string validate(const Vehicle& v) {
   std::ostringstream os;
   if (!(v.mass_kg > 0.0) || !std::isfinite(v.mass_kg)) return "body.mass: must be a finite number > 0 kg";
+  // Upper bounds at multirotor scale: a passenger multirotor is about 600 kg; values far past
+  // these are unit slips (g as kg) or typos, and would only give a vehicle that cannot hover.
+  if (v.mass_kg > 1000.0) return "body.mass: over 1000 kg, not a multirotor (a unit slip, g as kg?)";
   if (!finite(v.J_B_kg_m2)) return "body.inertia: not finite";
   if ((v.J_B_kg_m2 - v.J_B_kg_m2.transpose()).norm() > 1e-12 * v.J_B_kg_m2.norm())
     return "body.inertia: not symmetric";
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(v.J_B_kg_m2);
   if (!(es.eigenvalues().minCoeff() > 0.0)) return "body.inertia: not positive definite";
   const Eigen::Vector3d ev = es.eigenvalues();
+  if (ev[2] > 1e4) return "body.inertia: a principal moment over 1e4 kg m^2, not a multirotor (a unit slip, g cm^2?)";
   // Principal moments of a rigid body obey the triangle inequality I1 + I2 >= I3.
   if (ev[0] + ev[1] < ev[2] * (1.0 - 1e-9))
     return "body.inertia: principal moments violate the triangle inequality (no rigid body has them)";
@@ -85,6 +89,8 @@ std::string validate(const Vehicle& v) {
   for (int i = 0; i < v.n_rotors; ++i) {
     const RotorGeometry& r = v.rotors[static_cast<std::size_t>(i)];
     if (!r.r_B_m.allFinite()) return "rotor[" + std::to_string(i + 1) + "].position: not finite";
+    if (r.r_B_m.norm() > 20.0)
+      return "rotor[" + std::to_string(i + 1) + "].position: over 20 m from the centre of gravity (mm as m?)";
     if (r.spin != 1 && r.spin != -1) return "rotor[" + std::to_string(i + 1) + "].spin: must be ccw or cw";
   }
   const PropellerParams& p = v.prop;

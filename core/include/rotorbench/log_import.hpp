@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "rotorbench/conventions.hpp"
@@ -45,6 +46,9 @@ struct ImportedLog {
   std::size_t joined_rows = 0;     ///< its data rows
   std::size_t joined_missing = 0;  ///< main rows outside its time span or in its gaps (NaN there)
   std::vector<std::string> notes;  ///< conversions applied, for the user
+  /// What an autopilot log says about the vehicle that a preset can use (alog_map.hpp): motor
+  /// order, PWM range, battery cells, frame. Empty for CSV imports.
+  std::vector<std::pair<std::string, std::string>> log_params;
 };
 
 /// Import `data_path` with the mapping `mapping` (a file path, or a name under presets/logs/).
@@ -89,7 +93,9 @@ struct TimeOffset {
 ///    sensor.
 /// The maximum of the signed correlation is taken: every pair correlates positively when motor
 /// numbering, frames and signs are right, so a small or negative peak flags a mapping error.
-/// Pairs with a missing or incomplete (NaN) channel are left out.
+/// Only the longest run of rows where every input, speed and rate channel is present is used
+/// (autopilot logs leave slow channels missing outside their span); a channel missing there is
+/// left out.
 std::vector<TimeOffset> estimateTimeOffsets(const LogData& d, const std::vector<Eigen::Vector3d>& rotor_r_B_m = {},
                                             double max_lag_s = 0.2);
 

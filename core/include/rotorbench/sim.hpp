@@ -1,6 +1,7 @@
 #pragma once
 // A simulation run: model + integrator + maneuver (open-loop schedule or PID cascade) + sensor
 // model + divergence watch. step() advances one fixed dt and allocates nothing.
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -124,6 +125,20 @@ std::vector<ChannelMetrics> maneuverMetrics(const Maneuver& m, const std::vector
                                             const std::array<std::vector<double>, 6>& ys);
 
 /// Run to the end, writing every log sample to `log` (may be null) and flushing it on stop.
-RunSummary runSimulation(Simulation* sim, LogCsvWriter* log);
+/// `before_step` (may be empty) runs before every step, e.g. to feed a replayed log's inputs.
+RunSummary runSimulation(Simulation* sim, LogCsvWriter* log, const std::function<void()>& before_step = {});
+
+/// Open-loop replay of a log (`rotorbench run --replay`, the GUI's replay): start `sim` at hover
+/// trim on v for the log's duration, overwrite the state with what the log's first row holds
+/// (q_WB or Euler angles, body rates, NED velocity, rotor speeds), and hold each row's inputs
+/// (the family of v's motor.input: u, thr, duty, wcmd or T) until the next row. Returns "" or
+/// why the log cannot be replayed on v (an input column missing, an empty input cell).
+std::string startReplay(Simulation* sim, const Vehicle& v, const LogData& log, const RunOptions& o);
+/// The rows of `log` from the first to the last where every input of the family of `k`
+/// (rotors 1..n) is present: autopilot logs start and stop their actuator topics at other times
+/// than their gyro. *dropped (may be null) = rows left out.
+LogData inputSpan(const LogData& log, InputKind k, int n_rotors, std::size_t* dropped);
+/// Run a replay started by startReplay to its end (or its divergence), logging as runSimulation.
+RunSummary runReplay(Simulation* sim, const LogData& log, LogCsvWriter* out);
 
 }  // namespace rb

@@ -57,6 +57,7 @@ struct CsvReadOptions {
   /// Largest file accepted [bytes]; a bigger one is refused before reading (stand and rig data
   /// are small; a 1 GB file here is a mistake).
   std::size_t max_bytes = std::size_t{256} << 20;
+  std::string max_bytes_what = "rig data";  ///< names the kind of file in the refusal
   /// Fewest data rows accepted.
   std::size_t min_rows = 1;
   /// Columns whose cells are also kept as text (names, labels), matched as NumericTable::find.

@@ -1,0 +1,31 @@
+# Fuzz targets for every parser of outside input (issue 6). Each fuzz_<name>.cpp defines
+# LLVMFuzzerTestOneInput. In every build it is linked with fuzz_driver.cpp into
+# fuzzreplay_<name> and replayed over its seed corpus and its regression inputs (crashes the
+# fuzzer once found, kept under regressions/<name>/); with ROTORBENCH_FUZZ (clang) it is also
+# linked with libFuzzer into fuzz_<name>, which tests/fuzz/run_fuzz.sh runs for a short time in CI.
+set(ROTORBENCH_FUZZ_TARGETS vehicle maneuver log_csv mapping import ident ulog dataflash blackbox alog_map)
+set(seed_dir ${CMAKE_CURRENT_SOURCE_DIR}/seeds)
+add_custom_target(fuzz_all)
+foreach(n IN LISTS ROTORBENCH_FUZZ_TARGETS)
+  if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_${n}.cpp)
+    continue()
+  endif()
+  add_executable(fuzzreplay_${n} fuzz_${n}.cpp fuzz_driver.cpp)
+  target_link_libraries(fuzzreplay_${n} PRIVATE rotorbench_core)
+  set(inputs "")
+  foreach(d ${seed_dir}/${n} ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${n})
+    if(EXISTS ${d})
+      list(APPEND inputs ${d})
+    endif()
+  endforeach()
+  if(inputs)
+    add_test(NAME FuzzReplay.${n} COMMAND fuzzreplay_${n} ${inputs})
+    set_tests_properties(FuzzReplay.${n} PROPERTIES TIMEOUT 300)
+  endif()
+  if(ROTORBENCH_FUZZ)
+    add_executable(fuzz_${n} fuzz_${n}.cpp)
+    target_link_libraries(fuzz_${n} PRIVATE rotorbench_core)
+    target_link_options(fuzz_${n} PRIVATE -fsanitize=fuzzer)
+    add_dependencies(fuzz_all fuzz_${n})
+  endif()
+endforeach()
