@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 #include "rotorbench/alog_dataflash.hpp"
@@ -256,6 +257,19 @@ TEST(AlogMap, RunReplaysAnAutopilotLog) {
   int rows = 0;
   while (std::getline(f, line)) rows += !line.empty() && line[0] != '#';
   EXPECT_GT(rows, 100);
+}
+
+TEST(AlogMap, DiagnoseTakesAULogDirectly) {
+  // No conversion step: the SITL flight's rotor speeds (esc_status) drive the equation-error
+  // replay of iris, and the report is written.
+  const std::string json = testing::TempDir() + "/rb_ulog_diag.json";
+  const std::string cmd = std::string(ROTORBENCH_CLI) + " diagnose --vehicle iris --log " + kLogs +
+                          "/ulog/px4_sitl_quad_takeoff_rtl_events.ulg --json " + json + " > /dev/null 2>&1";
+  ASSERT_EQ(WEXITSTATUS(std::system(cmd.c_str())), 0);
+  std::ifstream f(json);
+  const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("rotorbench-diagnosis/1"), std::string::npos);
+  EXPECT_NE(text.find("px4_sitl_quad_takeoff_rtl_events.ulg"), std::string::npos);
 }
 
 }  // namespace

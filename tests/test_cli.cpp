@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -187,6 +188,51 @@ TEST_F(Cli, DivergingRunExits3AndKeepsTheLog) {
   // It ran fine in hover until the doublet started at 1 s.
   EXPECT_GE(d.col("t").back(), 0.999);
   EXPECT_LT(d.col("t").back(), 3.0);
+}
+
+// A run killed mid-way (SIGKILL: no destructor, no flush at exit) leaves a log that reads as
+// Log CSV v1: whole rows only, up to the last regular flush.
+TEST_F(Cli, KilledRunLeavesAReadableLog) {
+  const std::string log = path("killed.csv");
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    execl(ROTORBENCH_CLI, ROTORBENCH_CLI, "run", "--vehicle", "enroute_qc730", "--maneuver", "hover", "--duration",
+          "3600", "--out", log.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Wait until a good part of the file is on disk (several flushes), then kill without warning.
+  for (int i = 0; i < 600; ++i) {
+    std::error_code ec;
+    if (std::filesystem::exists(log, ec) && std::filesystem::file_size(log, ec) > 400000) break;
+    usleep(20000);
+  }
+  kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "the run ended before it was killed";
+  const rb::LogData d = rb::readLogCsv(log);  // throws on a partial row
+  EXPECT_GT(d.rows, 256u);
+  EXPECT_LT(d.col("t").back(), 3600.0);
+  // The rows are consecutive samples at the log rate from t = 0.
+  EXPECT_NEAR(d.col("t")[d.rows - 1], 1e-3 * static_cast<double>(d.rows - 1), 1e-6);
+}
+
+// dt too large: over 0.05 s it is refused before the first step; below, an explicit Euler step
+// of 0.04 s on the brushless Crazyflie's closed loop goes unstable and the run stops with the
+// reason, keeping the log (never NaN rows).
+TEST_F(Cli, TooLargeStepIsRefusedOrStopsWithItsReason) {
+  const Result refused = run("run --vehicle crazyflie21_brushless --maneuver hover_cl --dt 0.06");
+  EXPECT_EQ(refused.code, 2);
+  EXPECT_EQ(refused.err, "error: dt must be <= 0.05 s\n");
+  const std::string log = path("euler.csv");
+  const Result r = run("run --vehicle crazyflie21_brushless --maneuver hover_cl --integrator euler --dt 0.04 --out '" + log + "'");
+  EXPECT_EQ(r.code, 3) << r.out << r.err;
+  EXPECT_EQ(countLines(r.err), 1) << r.err;
+  EXPECT_TRUE(contains(r.err, "error: simulation diverged: rotor 1 speed")) << r.err;
+  const rb::LogData d = rb::readLogCsv(log);
+  EXPECT_GT(d.rows, 10u);
+  for (double x : d.col("w1")) EXPECT_TRUE(std::isfinite(x));
 }
 
 TEST_F(Cli, DivergingRunFromAHugeDoublet) {

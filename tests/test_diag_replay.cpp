@@ -41,7 +41,7 @@ rb::LogData toLogData(const std::vector<rb::LogRow>& rows, const rb::Vehicle& v,
     d.columns.push_back(c);
   };
   put("t", [](const rb::LogRow& r) { return r.t_s; });
-  const std::string pre = rb::diag::inputColumnPrefix(v.motor.input);
+  const std::string pre = rb::inputColumnPrefix(v.motor.input);
   for (int i = 0; i < v.n_rotors; ++i) {
     put(pre + std::to_string(i + 1), [i](const rb::LogRow& r) { return r.u[i]; });
     put("w" + std::to_string(i + 1), [i](const rb::LogRow& r) { return r.w_rad_s[i]; });

@@ -188,6 +188,37 @@ TEST_F(GuiScripted, RealThesisDoubletOverlaysThroughItsMappingAndReplays) {
   EXPECT_TRUE(wb.sim().state().x.allFinite());
 }
 
+TEST_F(GuiScripted, ZeroInertiaEditIsRefusedAndTheRunningModelKept) {
+  // An edit that no rigid body has (zero roll inertia) is refused with its reason when applied;
+  // the simulation keeps the last valid model and stays finite.
+  rbui::Workbench& wb = app.bench();
+  for (int f = 0; f < 5; ++f) ASSERT_TRUE(app.frame());
+  const double Jxx = wb.sim().model().vehicle().J_B_kg_m2(0, 0);
+  wb.edited.J_B_kg_m2(0, 0) = 0.0;
+  const std::string err = wb.restart();
+  EXPECT_EQ(err, "body.inertia: not positive definite");
+  EXPECT_EQ(wb.sim().model().vehicle().J_B_kg_m2(0, 0), Jxx);
+  for (int f = 0; f < 20; ++f) ASSERT_TRUE(app.frame());
+  EXPECT_TRUE(wb.sim().state().x.allFinite());
+  EXPECT_FALSE(wb.sim().diverged());
+}
+
+TEST_F(GuiScripted, BetaflightBlackboxOverlaysDirectlyAndReplays) {
+  // A Betaflight flash dump, read natively (no conversion): its gyro is overlaid and its motor
+  // commands replay through a throttle-input preset's model.
+  const std::string log = std::string(ROTORBENCH_SHARED_DATA) + "/logs/blackbox/bf429_real_mambaf722_3sessions_btfl_002.bbl";
+  if (!std::ifstream(log)) GTEST_SKIP() << "missing " << log;
+  rbui::Workbench& wb = app.bench();
+  ASSERT_EQ(wb.loadVehicle("f450"), "");
+  ASSERT_EQ(wb.loadOverlay(log, ""), "") << wb.status();
+  ASSERT_TRUE(wb.overlay().has_rates[0]);
+  EXPECT_EQ(wb.overlay().t.size(), 1136u);  // session 1: every main frame
+  ASSERT_EQ(wb.startReplay(), "");
+  for (int f = 0; f < 20 && !wb.paused; ++f) ASSERT_TRUE(app.frame());
+  EXPECT_GT(wb.sim().time(), 0.1);
+  EXPECT_TRUE(wb.sim().state().x.allFinite());
+}
+
 int main(int argc, char** argv) {
   ::testing::InitGoogleTest(&argc, argv);
   return RUN_ALL_TESTS();

@@ -5,6 +5,7 @@
 
 #include "rotorbench/alog_map.hpp"
 #include "rotorbench/control.hpp"
+#include "rotorbench/sim.hpp"
 #include "rotorbench/io_error.hpp"
 #include "rotorbench/vehicle_io.hpp"
 
@@ -268,18 +269,6 @@ void Workbench::finishManeuver() {
   result_.metrics = rb::maneuverMetrics(sim_.maneuver(), t, ys);
 }
 
-namespace {
-const char* inputPrefixFor(rb::InputKind k) {
-  switch (k) {
-    case rb::InputKind::Voltage: return "u";
-    case rb::InputKind::Throttle: return "thr";
-    case rb::InputKind::Duty: return "duty";
-    case rb::InputKind::Speed: return "wcmd";
-    case rb::InputKind::Thrust: return "T";
-  }
-  return "u";
-}
-}  // namespace
 
 std::string Workbench::loadOverlay(const std::string& path, const std::string& mapping) {
   rb::LogData d;
@@ -306,9 +295,13 @@ std::string Workbench::loadOverlay(const std::string& path, const std::string& m
     return status_;
   }
   const rb::Vehicle& v = sim_.model().vehicle();
+  // Autopilot logs start and stop their actuator topics at other times than their gyro.
+  std::size_t dropped = 0;
+  d = rb::inputSpan(d, v.motor.input, v.n_rotors, &dropped);
+  if (dropped) import_notes.push_back(std::to_string(dropped) + " rows outside the span with every input left out");
   Overlay o;
   o.file = path;
-  o.input_prefix = inputPrefixFor(v.motor.input);
+  o.input_prefix = rb::inputColumnPrefix(v.motor.input);
   for (int i = 1; i <= v.n_rotors; ++i)
     if (!d.has(o.input_prefix + std::to_string(i))) {
       status_ = path + ": " + o.input_prefix + std::to_string(i) + ": missing: replaying on " + v.name + " (" +

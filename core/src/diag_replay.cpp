@@ -200,17 +200,6 @@ void checkPositive(const LogData& log, const char* option, double v, double max 
 
 const char* toString(Drive d) { return d == Drive::MeasuredSpeeds ? "measured speeds" : "inputs"; }
 
-const char* inputColumnPrefix(InputKind k) {
-  switch (k) {
-    case InputKind::Voltage: return "u";
-    case InputKind::Throttle: return "thr";
-    case InputKind::Duty: return "duty";
-    case InputKind::Speed: return "wcmd";
-    case InputKind::Thrust: return "T";
-  }
-  return "u";
-}
-
 std::string ReplayReport::summary() const {
   std::ostringstream os;
   os << method << ": " << samples_predicted << " of " << rows << " rows predicted";

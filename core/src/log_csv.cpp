@@ -11,8 +11,7 @@
 
 namespace rb {
 
-namespace {
-const char* inputPrefix(InputKind k) {
+const char* inputColumnPrefix(InputKind k) {
   switch (k) {
     case InputKind::Voltage: return "u";
     case InputKind::Throttle: return "thr";
@@ -22,7 +21,6 @@ const char* inputPrefix(InputKind k) {
   }
   return "u";
 }
-}  // namespace
 
 LogCsvWriter::~LogCsvWriter() { close(); }
 
@@ -42,7 +40,7 @@ std::string LogCsvWriter::open(const std::string& path, const std::vector<std::p
   std::fprintf(f_, "t");
   const bool thrust_input = input == InputKind::Thrust;
   if (!thrust_input)
-    for (int i = 1; i <= n; ++i) std::fprintf(f_, ",%s%d", inputPrefix(input), i);
+    for (int i = 1; i <= n; ++i) std::fprintf(f_, ",%s%d", inputColumnPrefix(input), i);
   for (int i = 1; i <= n; ++i) std::fprintf(f_, ",w%d", i);
   for (int i = 1; i <= n; ++i) std::fprintf(f_, ",T%d", i);
   std::fprintf(f_, ",qw,qx,qy,qz,phi,theta,psi,p,q,r,x,y,z,vx,vy,vz,ax,ay,az,vbat");

@@ -327,21 +327,9 @@ RunSummary runSimulation(Simulation* sim, LogCsvWriter* log, const std::function
   return s;
 }
 
-namespace {
-std::string inputFamily(InputKind k) {
-  switch (k) {
-    case InputKind::Voltage: return "u";
-    case InputKind::Throttle: return "thr";
-    case InputKind::Duty: return "duty";
-    case InputKind::Speed: return "wcmd";
-    case InputKind::Thrust: return "T";
-  }
-  return "u";
-}
-}  // namespace
 
 LogData inputSpan(const LogData& log, InputKind k, int n_rotors, std::size_t* dropped) {
-  const std::string fam = inputFamily(k);
+  const std::string fam = std::string(inputColumnPrefix(k));
   const auto complete = [&](std::size_t r) {
     for (int i = 1; i <= n_rotors; ++i) {
       const std::string c = fam + std::to_string(i);
@@ -365,7 +353,7 @@ LogData inputSpan(const LogData& log, InputKind k, int n_rotors, std::size_t* dr
 }
 
 std::string startReplay(Simulation* sim, const Vehicle& v, const LogData& log, const RunOptions& o) {
-  const std::string fam = inputFamily(v.motor.input);
+  const std::string fam = std::string(inputColumnPrefix(v.motor.input));
   if (log.rows < 2) return log.file + ": fewer than 2 rows: nothing to replay";
   for (int i = 1; i <= v.n_rotors; ++i) {
     const std::string c = fam + std::to_string(i);
@@ -404,7 +392,7 @@ std::string startReplay(Simulation* sim, const Vehicle& v, const LogData& log, c
 }
 
 RunSummary runReplay(Simulation* sim, const LogData& log, LogCsvWriter* out) {
-  const std::string fam = inputFamily(sim->model().vehicle().motor.input);
+  const std::string fam = std::string(inputColumnPrefix(sim->model().vehicle().motor.input));
   const int n = sim->model().nRotors();
   std::array<const std::vector<double>*, kMaxRotors> cols{};
   for (int i = 0; i < n; ++i) cols[static_cast<std::size_t>(i)] = &log.col(fam + std::to_string(i + 1));

@@ -124,8 +124,5 @@ Prediction equationError(const Model& m, const LogData& log, const EquationError
 Prediction outputError(const Vehicle& v, const LogData& log, const OutputErrorOptions& o = {},
                        ReplayReport* report = nullptr);
 
-/// The per-motor input column prefix of a motor.input kind in Log CSV v1 ("u", "thr", "duty",
-/// "wcmd", "T").
-const char* inputColumnPrefix(InputKind k);
 
 }  // namespace rb::diag

@@ -67,6 +67,9 @@ struct LogData {
   const std::vector<double>& col(const std::string& c) const { return data.at(c); }
 };
 
+/// The per-motor input column prefix of a motor.input kind: "u" (voltage), "thr" (throttle),
+/// "duty", "wcmd" (commanded speed) or "T" (thrust).
+const char* inputColumnPrefix(InputKind k);
 /// Is this a column name of Log CSV v1 (or a Rotorbench extension)?
 bool isLogColumn(const std::string& name);
 /// Read a Log CSV v1 file. Throws InputError naming file, line and column on malformed input
