@@ -24,6 +24,9 @@ void addGuiCommand(CLI::App& app, Options* o) {
                      "read the overlay through this mapping (presets/logs/NAME or a file)");
   o->gui->add_flag("--replay", o->replay, "replay the overlay's inputs through the model");
   o->gui->add_option("--fragment", o->fragments, "merge a preset fragment over the vehicle (repeatable)");
+  o->gui->add_option("--diagnose", o->diagnose,
+                     "open the Diagnosis panel and diagnose LOG (or LOG,HOLDOUT) on the vehicle");
+  o->gui->add_option("--diagnose-mapping", o->diagnose_mapping, "mapping for CSV logs of --diagnose");
   o->gui->add_option("--identify", o->identify,
                      "open the Identify panel and run TOOL (bifilar, inertia, thrust, throttle, step, prop), "
                      "optionally on FILE: TOOL or TOOL=FILE");
@@ -68,6 +71,8 @@ int cmdGui(const Options& o) {
   a.replay = o.replay;
   a.fragments = o.fragments;
   a.identify = o.identify;
+  a.diagnose = o.diagnose;
+  a.diagnose_mapping = o.diagnose_mapping;
   if (o.replay && o.overlay.empty()) {
     std::fprintf(stderr, "error: --replay needs --overlay FILE\n");
     return 2;

@@ -48,6 +48,7 @@ struct Options {
   bool replay = false;
   std::string window_size = "1600x1000";
   std::string identify;  // TOOL or TOOL=FILE
+  std::string diagnose, diagnose_mapping;  // gui --diagnose LOG[,HOLDOUT]
 };
 
 void addCommands(CLI::App& app, Options* o);

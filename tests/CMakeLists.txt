@@ -61,6 +61,10 @@ if(TARGET rotorbench_ui)
     add_test(NAME Gui.ScreenshotIdentify
       COMMAND sh -c "'${XVFB_RUN}' -a -s '-screen 0 1600x1000x24' '$<TARGET_FILE:rotorbench>' gui --identify thrust --frames 20 --screenshot '${CMAKE_CURRENT_BINARY_DIR}/gui_identify.png' && '$<TARGET_FILE:gui_screenshot_check>' '${CMAKE_CURRENT_BINARY_DIR}/gui_identify.png' --identify")
     set_tests_properties(Gui.ScreenshotIdentify PROPERTIES TIMEOUT 300)
+    set(thesis "${PROJECT_SOURCE_DIR}/../shared/data/thesis_doublets")
+    add_test(NAME Gui.ScreenshotDiagnosis
+      COMMAND sh -c "'${XVFB_RUN}' -a -s '-screen 0 1600x1000x24' '$<TARGET_FILE:rotorbench>' gui --no-persist --diagnose '${thesis}/roll.csv,${thesis}/pitch.csv' --diagnose-mapping thesis_doublets --frames 10 --screenshot '${CMAKE_CURRENT_BINARY_DIR}/gui_diagnosis.png' && '$<TARGET_FILE:gui_screenshot_check>' '${CMAKE_CURRENT_BINARY_DIR}/gui_diagnosis.png' --diagnosis")
+    set_tests_properties(Gui.ScreenshotDiagnosis PROPERTIES TIMEOUT 300)
     if(TARGET test_gui_scripted)
       add_test(NAME Gui.Scripted COMMAND ${XVFB_RUN} -a -s "-screen 0 1600x1000x24" $<TARGET_FILE:test_gui_scripted>)
       set_tests_properties(Gui.Scripted PROPERTIES TIMEOUT 300)

@@ -1,7 +1,9 @@
 // Checks a workbench screenshot (rotorbench gui --frames N --screenshot X.png) against its
 // layout sidecar X.png.layout: the image is not blank, every panel is drawn, and the roll-rate
 // trace visibly moves during the doublet; with --identify instead, the Identify panel shows its
-// data points (blue) and fitted curve (orange). Exit 0 if all hold; prints what failed otherwise.
+// data points (blue) and fitted curve (orange); with --diagnosis, the Diagnosis panel overlays
+// the log (light grey), the nominal model (orange-red) and the augmented model (green). Exit 0 if
+// all hold; prints what failed otherwise.
 #include <stb/stb_image.h>
 
 #include <cmath>
@@ -18,9 +20,10 @@ struct Rect {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const bool identify = argc == 3 && std::string(argv[2]) == "--identify";
-  if (argc != 2 && !identify) {
-    std::fprintf(stderr, "usage: gui_screenshot_check SHOT.png [--identify]\n");
+  bool identify = argc == 3 && std::string(argv[2]) == "--identify";
+  const bool diagnosis = argc == 3 && std::string(argv[2]) == "--diagnosis";
+  if (argc != 2 && !identify && !diagnosis) {
+    std::fprintf(stderr, "usage: gui_screenshot_check SHOT.png [--identify | --diagnosis]\n");
     return 2;
   }
   const std::string png = argv[1];
@@ -114,6 +117,24 @@ int main(int argc, char** argv) {
       }
     }
   }
+  // 3b. Diagnosis: the overlays of log, nominal (240,120,90) and augmented (90,220,120) model.
+  if (diagnosis) {
+    if (!rects.count("Diagnosis")) {
+      std::printf("FAIL no Diagnosis panel in the layout\n");
+      ++failures;
+    } else {
+      int nominal = 0, augmented = 0;
+      const int span = colourSpan(rects["Diagnosis"], 90, 220, 120, &augmented);
+      colourSpan(rects["Diagnosis"], 240, 120, 90, &nominal);
+      std::printf("diagnosis: %d augmented-model pixels over %d px of height, %d nominal pixels\n", augmented, span,
+                  nominal);
+      if (augmented < 100 || span < 40 || nominal < 100) {
+        std::printf("FAIL diagnosis overlays do not show the nominal and the augmented model\n");
+        ++failures;
+      }
+    }
+  }
+  identify |= diagnosis;  // neither has a doublet running: no roll-rate check
   // 3. The roll-rate trace (p, drawn in red 240,90,80) spans a visible height in the rates pane.
   if (!identify && !rects.count("plot:rates")) {
     std::printf("FAIL no rates plot in the layout\n");

@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "app.hpp"
+#include "panels.hpp"
 #include "rotorbench/vehicle_io.hpp"
 
 namespace {
@@ -216,6 +217,41 @@ TEST_F(GuiScripted, BetaflightBlackboxOverlaysDirectlyAndReplays) {
   ASSERT_EQ(wb.startReplay(), "");
   for (int f = 0; f < 20 && !wb.paused; ++f) ASSERT_TRUE(app.frame());
   EXPECT_GT(wb.sim().time(), 0.1);
+  EXPECT_TRUE(wb.sim().state().x.allFinite());
+}
+
+TEST_F(GuiScripted, DiagnosisPanelRunsOffTheUiThreadAndSwitchesTheWinnerOn) {
+  // The thesis doublets (fit on roll, check on pitch) as in the README: the diagnosis runs on a
+  // worker thread while frames go on, names its winner, and "switch on" puts the fitted
+  // candidate into the live model.
+  const std::string roll = std::string(ROTORBENCH_SHARED_DATA) + "/thesis_doublets/roll.csv";
+  if (!std::ifstream(roll)) GTEST_SKIP() << "missing " << roll;
+  rbui::Workbench& wb = app.bench();
+  rbui::DiagnosisSession& s = app.ui().diagnosis;
+  app.ui().show_diagnosis = true;
+  s.log_file = roll;
+  s.holdout_file = std::string(ROTORBENCH_SHARED_DATA) + "/thesis_doublets/pitch.csv";
+  s.mapping = "thesis_doublets";
+  ASSERT_EQ(s.start(wb.vehicleName()), "");
+  EXPECT_TRUE(s.running());
+  const double t0 = wb.sim().time();
+  int frames = 0;
+  while (s.running() && frames < 5000) {
+    ASSERT_TRUE(app.frame());  // the panel polls the worker every frame
+    ++frames;
+  }
+  ASSERT_FALSE(s.running()) << "diagnosis did not finish";
+  EXPECT_GT(frames, 3);                  // the UI kept drawing while it ran
+  EXPECT_GT(wb.sim().time(), t0);        // and the live simulation kept stepping
+  ASSERT_TRUE(s.has_result) << s.error;
+  EXPECT_FALSE(s.progress().empty());
+  ASSERT_EQ(s.result.top_effect, "cog_offset") << s.result.summary;
+  // The candidate moves the centre of gravity, i.e. every rotor position relative to it.
+  const Eigen::Vector3d r1_before = wb.sim().model().vehicle().rotors[0].r_B_m;
+  const std::string msg = s.applyTop(wb);
+  EXPECT_EQ(msg.rfind("switched on cog_offset (", 0), 0u) << msg;
+  EXPECT_GT((wb.sim().model().vehicle().rotors[0].r_B_m - r1_before).norm(), 1e-4);
+  for (int f = 0; f < 10; ++f) ASSERT_TRUE(app.frame());
   EXPECT_TRUE(wb.sim().state().x.allFinite());
 }
 

@@ -7,8 +7,8 @@ find_package(glfw3 3.3 REQUIRED)
 find_package(OpenGL REQUIRED)
 
 set(ROTORBENCH_UI_SOURCES)
-foreach(f gl_lines plot plot_xy view3d platform workbench identify_session app panel_vehicle panel_inputs
-        panel_maneuvers panel_plots panel_view panel_identify)
+foreach(f gl_lines plot plot_xy view3d platform workbench identify_session diagnosis_session app panel_vehicle
+        panel_inputs panel_maneuvers panel_plots panel_view panel_identify panel_diagnosis)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${f}.cpp)
     list(APPEND ROTORBENCH_UI_SOURCES ${f}.cpp)
   endif()
@@ -16,4 +16,5 @@ endforeach()
 add_library(rotorbench_ui STATIC ${ROTORBENCH_UI_SOURCES})
 target_include_directories(rotorbench_ui PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rotorbench_ui PUBLIC rotorbench_core PkgConfig::IMGUI PkgConfig::STB glfw OpenGL::GL ${CMAKE_DL_LIBS})
-target_compile_definitions(rotorbench_ui PRIVATE ROTORBENCH_ASSETS="${PROJECT_SOURCE_DIR}/assets")
+target_compile_definitions(rotorbench_ui PRIVATE ROTORBENCH_ASSETS="${PROJECT_SOURCE_DIR}/assets"
+  ROTORBENCH_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")

@@ -51,6 +51,21 @@ std::string App::init(const AppOptions& o) {
     err = startIdentify(o.identify);
     if (!err.empty()) return err;
   }
+  if (!o.diagnose.empty()) {
+    DiagnosisSession& d = ui_.diagnosis;
+    const std::size_t comma = o.diagnose.find(',');
+    d.log_file = o.diagnose.substr(0, comma);
+    d.holdout_file = comma == std::string::npos ? "" : o.diagnose.substr(comma + 1);
+    d.mapping = o.diagnose_mapping;
+    ui_.show_diagnosis = true;
+    err = d.start(wb_.vehicleName());
+    if (!err.empty()) return err;
+    // A scripted run (--frames) shows the finished diagnosis; interactively it runs on.
+    if (o.frames > 0) {
+      d.wait();
+      if (!d.error.empty()) return d.error;
+    }
+  }
   if (o.gimbal) {
     err = wb_.setEffect(rb::Effect::Gimbal, true);
     if (!err.empty()) return err;
@@ -123,6 +138,10 @@ bool App::frame() {
   if (ui_.show_identify) {
     placeNext("Identify", display);
     drawIdentifyPanel(wb_, ui_);
+  }
+  if (ui_.show_diagnosis) {
+    placeNext("Diagnosis", display);
+    drawDiagnosisPanel(wb_, ui_);
   }
   drawStatusBar(wb_, ui_, last_frame_ms_);
   platform_.render();

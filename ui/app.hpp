@@ -18,6 +18,8 @@ struct AppOptions {
   bool replay = false;              ///< ... and replay its inputs
   std::vector<std::string> fragments;  ///< preset fragments merged over the vehicle
   std::string identify;             ///< "TOOL" or "TOOL=FILE": open the Identify panel and run it
+  std::string diagnose;             ///< "LOG" or "LOG,HOLDOUT": open the Diagnosis panel and run it
+  std::string diagnose_mapping;     ///< mapping for CSV logs of --diagnose
   long frames = 0;                  ///< > 0: stop after this many frames
   std::string screenshot;           ///< write the last frame as PNG (+ "<png>.layout" rectangles)
   double time_scale = 1.0;

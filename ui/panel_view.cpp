@@ -46,6 +46,8 @@ void drawStatusBar(Workbench& wb, UiState& ui, double frame_ms) {
   const rb::Simulation& s = wb.sim();
   if (ImGui::SmallButton(ui.show_identify ? "Identify [x]" : "Identify")) ui.show_identify = !ui.show_identify;
   ImGui::SameLine();
+  if (ImGui::SmallButton(ui.show_diagnosis ? "Diagnosis [x]" : "Diagnosis")) ui.show_diagnosis = !ui.show_diagnosis;
+  ImGui::SameLine();
   ImGui::Text("t = %8.3f s   %s   x%.2f   dt %g s %s   drive: %s   frame %.1f ms", s.time(),
               wb.paused ? "PAUSED" : "running", wb.time_scale, s.options().dt_s, rb::toString(s.options().integrator),
               toString(wb.drive()), frame_ms);
@@ -64,7 +66,7 @@ void placeNext(const char* panel, const ImVec2& d) {
   if (p == "Vehicle") pos = ImVec2(0, 0), size = ImVec2(left, 0.52f * H);
   else if (p == "Inputs") pos = ImVec2(0, 0.52f * H), size = ImVec2(left, 0.48f * H);
   else if (p == "Plots") pos = ImVec2(left, 0), size = ImVec2(mid, H);
-  else if (p == "Identify") pos = ImVec2(left, 0), size = ImVec2(mid, H);  // over the plots
+  else if (p == "Identify" || p == "Diagnosis") pos = ImVec2(left, 0), size = ImVec2(mid, H);  // over the plots
   else if (p == "3D view") pos = ImVec2(left + mid, 0), size = ImVec2(right, 0.58f * H);
   else pos = ImVec2(left + mid, 0.58f * H), size = ImVec2(right, 0.42f * H);
   ImGui::SetNextWindowPos(pos, ImGuiCond_FirstUseEver);

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "diagnosis_session.hpp"
 #include "identify_session.hpp"
 #include "plot.hpp"
 #include "view3d.hpp"
@@ -37,6 +38,9 @@ struct UiState {
   bool show_identify = false;  ///< the Identify panel is open
   IdentifySession identify;
   std::string identify_message;  ///< result of the last write / apply
+  bool show_diagnosis = false;  ///< the Diagnosis panel is open
+  DiagnosisSession diagnosis;
+  std::string diagnosis_message;  ///< result of the last "switch on"
   void addRect(const std::string& name, const ImVec2& a, const ImVec2& b) { rects.push_back({name, a, b}); }
 };
 
@@ -46,6 +50,7 @@ void drawManeuversPanel(Workbench& wb, UiState& ui);
 void drawPlotsPanel(Workbench& wb, UiState& ui);
 void drawViewPanel(Workbench& wb, UiState& ui);
 void drawIdentifyPanel(Workbench& wb, UiState& ui);
+void drawDiagnosisPanel(Workbench& wb, UiState& ui);
 void drawStatusBar(Workbench& wb, UiState& ui, double frame_ms);
 /// Place a panel on first use (later runs take the saved layout from the ini file).
 void placeNext(const char* panel, const ImVec2& display);

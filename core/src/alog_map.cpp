@@ -426,6 +426,7 @@ std::vector<Channel> channelsFor(Format f, const std::string& path, const Info& 
     im->log_params.emplace_back("motor output range", num(range.first) + ".." + num(range.second) + " (header motorOutput)");
     const std::string* poles_s = header(info, "motor_poles");
     const double poles = poles_s ? std::strtod(poles_s->c_str(), nullptr) : 14.0;
+    bool erpm = false;
     int motors = 0;
     const Topic* main = findTopic(info, "main", 0);
     for (int k = 0; main && k < kMaxRotors; ++k) {
@@ -438,7 +439,10 @@ std::vector<Channel> channelsFor(Format f, const std::string& path, const Info& 
                                            "DShot/PWM"}});
       // eRPM is logged in units of 100 electrical rpm; mechanical = electrical / pole pairs.
       add("w" + std::to_string(k + 1), {{"main", "eRPM" + i, 0, 100.0 / (poles / 2.0) * kRpmToRadS, 0, "100 erpm"}});
+      for (const Field& fd : main->fields) erpm = erpm || fd.name == "eRPM" + i;
     }
+    if (erpm && !poles_s) im->notes.push_back("assumed: 14 motor poles for eRPM (the header has no motor_poles)");
+    if (erpm && poles_s) im->log_params.emplace_back("motor poles", *poles_s + " (header motor_poles)");
     *n_motors = motors;
     if (!info.vehicle.empty()) im->log_params.emplace_back("craft", info.vehicle);
   }
