@@ -69,6 +69,14 @@ if(TARGET rotorbench_ui)
       add_test(NAME Gui.Scripted COMMAND ${XVFB_RUN} -a -s "-screen 0 1600x1000x24" $<TARGET_FILE:test_gui_scripted>)
       set_tests_properties(Gui.Scripted PROPERTIES TIMEOUT 300)
     endif()
+    if(ROTORBENCH_SANITIZE)
+      # Mesa's GL driver is dlopen()ed and unloaded at exit, so its few once-only allocations
+      # reach LeakSanitizer with unsymbolisable frames ("<unknown module>") that no suppression
+      # can name. The GUI tests keep AddressSanitizer and UBSan; leak checking stays on for every
+      # other test, which covers all of core.
+      set_tests_properties(Gui.ScreenshotRollDoublet Gui.ScreenshotIdentify Gui.ScreenshotDiagnosis Gui.Scripted
+        PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1:strict_string_checks=1")
+    endif()
   else()
     message(WARNING "xvfb-run not found: the GUI screenshot and scripted tests are not registered")
   endif()

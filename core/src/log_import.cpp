@@ -672,7 +672,9 @@ std::size_t resampleOnto(const std::vector<double>& t_main, const Source& j, dou
   std::size_t missing = 0, k = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const double t = t_main[i];
-    while (k + 1 < j.t.size() && j.t[k + 1] < t) ++k;
+    // k stays <= size - 2 so that [k, k + 1] is a segment (the source has >= 2 rows): a main
+    // row past the last sample is caught below as outside the span.
+    while (k + 2 < j.t.size() && j.t[k + 1] < t) ++k;
     const bool on_sample = t == j.t[k] || t == j.t[k + 1];
     if (t < j.t.front() || t > j.t.back() || (!on_sample && j.t[k + 1] - j.t[k] > max_gap_s)) {
       ++missing;
