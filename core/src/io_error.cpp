@@ -1,5 +1,6 @@
 #include "rotorbench/io_error.hpp"
 
+#include <cstdio>
 #include <fstream>
 
 namespace rb {
@@ -12,7 +13,23 @@ std::string InputError::format(const std::string& file, long line, const std::st
   s.append(": ");
   if (!key.empty()) s.append(key).append(": ");
   s.append(what);
-  return s;
+  // One line, always: a quoted cell, key or parser message may carry a newline or another
+  // control byte from the input; they are written as escapes (\n, \xNN).
+  std::string out;
+  out.reserve(s.size());
+  for (const char c : s) {
+    const unsigned char u = static_cast<unsigned char>(c);
+    if (c == '\n') out += "\\n";
+    else if (c == '\r') out += "\\r";
+    else if (u < 0x20 && c != '\t') {
+      char b[8];
+      std::snprintf(b, sizeof b, "\\x%02X", u);
+      out += b;
+    } else {
+      out += c;
+    }
+  }
+  return out;
 }
 
 void checkFileSize(const std::string& path, std::size_t max_bytes, const std::string& what) {

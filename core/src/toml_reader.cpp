@@ -166,6 +166,7 @@ void TableReader::finish() const {
 }
 
 toml::table parseTomlString(const std::string& text, const std::string& name) {
+  if (text.find('\0') != std::string::npos) throw InputError(name, 0, "", "binary data (NUL byte), not a TOML file");
   try {
     return toml::parse(text, name);
   } catch (const toml::parse_error& e) {
@@ -179,9 +180,7 @@ toml::table parseTomlFile(const std::string& path) {
   if (!f) throw InputError(path, 0, "", "cannot open file");
   std::ostringstream ss;
   ss << f.rdbuf();
-  const std::string text = ss.str();
-  if (text.find('\0') != std::string::npos) throw InputError(path, 0, "", "binary data (NUL byte), not a TOML file");
-  return parseTomlString(text, path);
+  return parseTomlString(ss.str(), path);
 }
 
 namespace {
