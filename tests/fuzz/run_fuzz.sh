@@ -11,6 +11,9 @@ here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
 build="${1:-$root/build-fuzz}"
 secs="${2:-20}"
+# A fixed seed (FUZZ_SEED, default 1) makes CI's run the same sequence of inputs every time, so a
+# red fuzz stage is reproducible; FUZZ_SEED=0 lets libFuzzer pick one (longer campaigns).
+seed="${FUZZ_SEED:-1}"
 mkdir -p "$build"
 CXX=clang++ cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
   -DROTORBENCH_FUZZ=ON -DROTORBENCH_SANITIZE=ON -DROTORBENCH_BUILD_GUI=OFF -DROTORBENCH_BUILD_BENCHMARKS=OFF \
@@ -24,7 +27,7 @@ for exe in "$build"/tests/fuzz/fuzz_*; do
   [ -d "$here/seeds/$name" ] && cp -n "$here/seeds/$name"/* "$work"/ 2>/dev/null || true
   # -max_len bounds the inputs the fuzzer makes (the seeds are a few KiB); -rss_limit_mb and
   # -timeout turn runaway memory and hangs into failures.
-  if "$exe" -max_total_time="$secs" -max_len=16384 -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+  if "$exe" -seed="$seed" -max_total_time="$secs" -max_len=16384 -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
        -artifact_prefix="$build/fuzz_artifacts/$name/" "$work" > "$build/fuzz_$name.log" 2>&1; then
     echo "fuzz $name: $(grep -m1 -o 'stat::number_of_executed_units: *[0-9]*' "$build/fuzz_$name.log" | grep -o '[0-9]*$') runs in ${secs} s, no failure"
   else
