@@ -243,15 +243,29 @@ void readTag8_4S16v2(Stream& s, std::int64_t* v) {
   }
 }
 
+// Layouts shared by Tag2_3S32 and Tag2_3SVariable: 0 = three 2-bit fields in the lead byte;
+// 3 = a 2-bit width selector per field (8/16/24/32 bits), little-endian.
+void readTag2Layout0(unsigned lead, std::int64_t* v) {
+  v[0] = signExtend((lead >> 4) & 3u, 2);
+  v[1] = signExtend((lead >> 2) & 3u, 2);
+  v[2] = signExtend(lead & 3u, 2);
+}
+
+void readTag2Layout3(Stream& s, unsigned lead, std::int64_t* v) {
+  unsigned sel = lead & 0x3F;
+  for (int i = 0; i < 3; ++i, sel >>= 2) {
+    const int bytes = static_cast<int>(sel & 3u) + 1;
+    std::uint32_t x = 0;
+    for (int k = 0; k < bytes; ++k) x |= (static_cast<std::uint32_t>(s.readByte()) & 0xFFu) << (8 * k);
+    v[i] = signExtend(x, 8 * bytes);
+  }
+}
+
 // Spec "Tagged 2_3S32": the top two bits of the lead byte choose the layout of three values.
 void readTag2_3S32(Stream& s, std::int64_t* v) {
   const unsigned lead = static_cast<unsigned>(s.readByte()) & 0xFFu;
   switch (lead >> 6) {
-    case 0:  // three 2-bit fields in the lead byte
-      v[0] = signExtend((lead >> 4) & 3u, 2);
-      v[1] = signExtend((lead >> 2) & 3u, 2);
-      v[2] = signExtend(lead & 3u, 2);
-      break;
+    case 0: readTag2Layout0(lead, v); break;
     case 1: {  // three 4-bit fields: lead low nibble, then one byte (high, low nibble)
       v[0] = signExtend(lead & 0x0F, 4);
       const unsigned b = static_cast<unsigned>(s.readByte()) & 0xFFu;
@@ -265,17 +279,7 @@ void readTag2_3S32(Stream& s, std::int64_t* v) {
       v[2] = signExtend(static_cast<unsigned>(s.readByte()) & 0x3Fu, 6);
       break;
     }
-    default: {  // per-field 2-bit width selector (8/16/24/32 bits), little-endian
-      unsigned sel = lead & 0x3F;
-      for (int i = 0; i < 3; ++i, sel >>= 2) {
-        const int bytes = static_cast<int>(sel & 3u) + 1;
-        std::uint32_t x = 0;
-        for (int k = 0; k < bytes; ++k)
-          x |= (static_cast<std::uint32_t>(s.readByte()) & 0xFFu) << (8 * k);
-        v[i] = signExtend(x, 8 * bytes);
-      }
-      break;
-    }
+    default: readTag2Layout3(s, lead, v); break;
   }
 }
 
@@ -284,11 +288,7 @@ void readTag2_3S32(Stream& s, std::int64_t* v) {
 void readTag2_3SVariable(Stream& s, std::int64_t* v) {
   const unsigned lead = static_cast<unsigned>(s.readByte()) & 0xFFu;
   switch (lead >> 6) {
-    case 0:
-      v[0] = signExtend((lead >> 4) & 3u, 2);
-      v[1] = signExtend((lead >> 2) & 3u, 2);
-      v[2] = signExtend(lead & 3u, 2);
-      break;
+    case 0: readTag2Layout0(lead, v); break;
     case 1: {
       v[0] = signExtend((lead & 0x3E) >> 1, 5);
       const unsigned b1 = static_cast<unsigned>(s.readByte()) & 0xFFu;
@@ -304,17 +304,7 @@ void readTag2_3SVariable(Stream& s, std::int64_t* v) {
       v[2] = signExtend(b2 & 0x7F, 7);
       break;
     }
-    default: {
-      unsigned sel = lead & 0x3F;
-      for (int i = 0; i < 3; ++i, sel >>= 2) {
-        const int bytes = static_cast<int>(sel & 3u) + 1;
-        std::uint32_t x = 0;
-        for (int k = 0; k < bytes; ++k)
-          x |= (static_cast<std::uint32_t>(s.readByte()) & 0xFFu) << (8 * k);
-        v[i] = signExtend(x, 8 * bytes);
-      }
-      break;
-    }
+    default: readTag2Layout3(s, lead, v); break;
   }
 }
 
