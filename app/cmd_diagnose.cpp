@@ -41,10 +41,12 @@ int runDiagnose() {
   for (const rb::diag::ChannelGap& c : r.nominal) printGap(c, false);
   std::printf("  dominant channel: %s\n  worst windows:", r.dominant_channel.c_str());
   for (const rb::diag::SliceGap& s : r.worst_windows) std::printf("  %s (rmse %.3g)", s.label.c_str(), s.rmse);
-  std::printf("\n\nwhich: candidates, best first (held-out gap change of the dominant channel)\n");
+  std::printf("\n\nwhich: candidates, best first (share of the held-out gap above the noise floor closed, all\n"
+              "channels; RMSE change of the dominant channel)\n");
   for (const rb::diag::CandidateResult& c : r.ranked) {
-    std::printf("  %-14s %-17s %+7.1f %%  %s\n", c.name.c_str(), rb::diag::toString(c.verdict), -c.heldout_reduction_pct,
-                c.reason.c_str());
+    std::printf("  %-16s %-17s %5s  %+7.1f %%  %s\n", c.name.c_str(), rb::diag::toString(c.verdict),
+                std::isfinite(c.heldout_closed_pct) ? (std::to_string(std::lround(c.heldout_closed_pct)) + "%").c_str() : "-",
+                -c.heldout_reduction_pct, c.reason.c_str());
     for (const rb::diag::ParamEstimate& p : c.params)
       std::printf("      %-16s %12.5g  (95 %% CI %.4g .. %.4g, nominal %.4g) %s%s\n", p.name.c_str(), p.value, p.ci_lo, p.ci_hi,
                   p.nominal, p.unit.c_str(), p.at_bound ? "  AT BOUND" : "");
@@ -93,6 +95,9 @@ void addDiagnoseCommands(CLI::App& app) {
   g.bench->add_option("--vehicle", g.b.vehicle, "vehicle preset")->capture_default_str();
   g.bench->add_option("--seed", g.b.seed, "random seed")->capture_default_str();
   g.bench->add_flag("--small", g.b.small, "the CI subset of cases");
+  g.bench->add_option("--case", g.b.only, "run only cases whose names contain this (repeatable)");
+  g.bench->add_option("--write-logs", g.b.write_logs, "write each case's synthetic logs into this folder (Log CSV v1)");
+  g.bench->add_flag("--verbose", g.b.verbose, "list every candidate's verdict per case");
 }
 
 bool diagnoseParsed() { return (g.diagnose && g.diagnose->parsed()) || (g.bench && g.bench->parsed()); }

@@ -80,3 +80,54 @@ TEST(DiagCandidates, InertiaScaleActsOnItsAxisOnly) {
 }
 
 }  // namespace
+
+namespace {
+
+const rb::diag::Candidate& candidate(const std::vector<rb::diag::Candidate>& lib, const std::string& name) {
+  for (const rb::diag::Candidate& c : lib)
+    if (c.name == name) return c;
+  throw std::runtime_error("no candidate " + name);
+}
+
+// The per-rotor imbalances sum to zero, so at equal speeds the total thrust stays kT's (that is
+// the kT candidate's job) while the moments change.
+TEST(DiagCandidates, ThrustImbalanceKeepsTheTotalThrust) {
+  const rb::Vehicle v0 = rb::loadVehicle("enroute_qc730");
+  const std::vector<rb::diag::Candidate> lib = rb::diag::candidateLibrary(v0);
+  const rb::diag::Candidate& c = candidate(lib, "thrust_imbalance");
+  ASSERT_EQ(c.params.size(), static_cast<std::size_t>(v0.n_rotors - 1));
+  rb::Vehicle v = v0;
+  const double d[3] = {0.05, -0.02, 0.01};
+  c.apply(d, &v);
+  EXPECT_DOUBLE_EQ(v.rotors[0].thrust_scale, 1.05);
+  EXPECT_DOUBLE_EQ(v.rotors[1].thrust_scale, 0.98);
+  EXPECT_DOUBLE_EQ(v.rotors[2].thrust_scale, 1.01);
+  EXPECT_DOUBLE_EQ(v.rotors[3].thrust_scale, 0.96);
+  const Eigen::Matrix<double, 6, 1> a0 = accelerations(v0), a = accelerations(v);
+  // busyState spins the rotors at slightly different speeds: the total changes a little only.
+  EXPECT_NEAR(a[5], a0[5], 0.01 * std::fabs(a0[5]));
+  EXPECT_GT((a.head<2>() - a0.head<2>()).norm(), 0.1);
+}
+
+// The low-pass candidate's tau = 0 is no filter, tau > 0 a corner at 1 / (2 pi tau); it never
+// switches on the preset's configured-but-disabled latency.
+TEST(DiagCandidates, SensorLowpassSetsOnlyTheCorner) {
+  const rb::Vehicle v0 = rb::loadVehicle("enroute_qc730");
+  ASSERT_FALSE(v0.effects.on(rb::Effect::Sensor));
+  ASSERT_GT(v0.effects.sensor_latency_s, 0.0);  // configured in the preset, switched off
+  const std::vector<rb::diag::Candidate> lib = rb::diag::candidateLibrary(v0);
+  const rb::diag::Candidate& c = candidate(lib, "sensor_lowpass");
+  EXPECT_EQ(c.needs, rb::diag::Needs::Sensor);
+  rb::Vehicle v = v0;
+  const double none = 0.0;
+  c.apply(&none, &v);
+  EXPECT_EQ(v.effects.sensor_cutoff_Hz, 0.0);
+  EXPECT_EQ(v.effects.sensor_latency_s, 0.0);
+  rb::Vehicle w = v0;
+  const double tau = 0.01;
+  c.apply(&tau, &w);
+  EXPECT_NEAR(w.effects.sensor_cutoff_Hz, 1.0 / (2.0 * rb::kPi * 0.01), 1e-9);
+  EXPECT_EQ(w.effects.sensor_latency_s, 0.0);
+}
+
+}  // namespace

@@ -61,6 +61,7 @@ CandidateResult candidate(const std::string& name, Verdict v, double reduction_p
   c.description = name + " differs from the preset";
   c.verdict = v;
   c.heldout_reduction_pct = reduction_pct;
+  c.heldout_closed_pct = 0.9 * reduction_pct;
   c.heldout = heldout(reduction_pct / 100.0);
   c.train_cost_before = 812.5;
   c.train_cost_after = 812.5 * (1.0 - reduction_pct / 150.0);
@@ -96,6 +97,8 @@ DiagnosisResult sampleResult() {
   r.combination = {"rotor_drag", "inertia_x"};
   r.combined = heldout(0.7);
   r.top_effect = "rotor_drag";
+  r.alternatives = {"body_drag"};
+  r.motor_effect = "back_emf";
   r.summary = "The roll-rate gap lies in the doublets and is mostly rotor drag.";
 
   r.by_regime = {{"hover", "p", 0.0, 0.0, 0.0512, 4000},
@@ -374,7 +377,8 @@ TEST(DiagJson, EveryFieldReadsBackWithTheSameNumbers) {
   const std::string text = diagnosisJson(r);
   const JValue j = parseJson(text);
   EXPECT_EQ(j.keys(), (std::vector<std::string>{"schema", "vehicle", "train_logs", "holdout_logs", "split", "method",
-                                                "time_offset_s", "dominant_channel", "top_effect", "summary", "nominal",
+                                                "time_offset_s", "dominant_channel", "top_effect", "alternatives",
+                                                "motor_effect", "summary", "nominal",
                                                 "ranked", "combination", "combined", "by_regime", "worst_windows",
                                                 "by_band", "seconds"}));
   EXPECT_EQ(j["schema"].str, "rotorbench-diagnosis/1");
@@ -386,6 +390,8 @@ TEST(DiagJson, EveryFieldReadsBackWithTheSameNumbers) {
   expectNum(j["time_offset_s"], r.time_offset_s, "time_offset_s");
   EXPECT_EQ(j["dominant_channel"].str, "p");
   EXPECT_EQ(j["top_effect"].str, "rotor_drag");
+  EXPECT_EQ(strs(j["alternatives"]), r.alternatives);
+  EXPECT_EQ(j["motor_effect"].str, "back_emf");
   EXPECT_EQ(j["summary"].str, r.summary);
   ASSERT_EQ(j["nominal"].arr.size(), r.nominal.size());
   for (std::size_t i = 0; i < r.nominal.size(); ++i) {
@@ -398,7 +404,7 @@ TEST(DiagJson, EveryFieldReadsBackWithTheSameNumbers) {
     const JValue& c = j["ranked"][i];
     const CandidateResult& e = r.ranked[i];
     EXPECT_EQ(c.keys(), (std::vector<std::string>{"name", "description", "verdict", "reason", "heldout_reduction_pct",
-                                                  "bic", "train_cost_before", "train_cost_after", "params",
+                                                  "bic", "heldout_closed_pct", "train_cost_before", "train_cost_after", "params",
                                                   "correlated", "heldout"}));
     EXPECT_EQ(c["name"].str, e.name);
     EXPECT_EQ(c["description"].str, e.description);
@@ -406,6 +412,7 @@ TEST(DiagJson, EveryFieldReadsBackWithTheSameNumbers) {
     EXPECT_EQ(c["reason"].str, e.reason);
     expectNum(c["heldout_reduction_pct"], e.heldout_reduction_pct, e.name);
     expectNum(c["bic"], e.bic, e.name);
+    expectNum(c["heldout_closed_pct"], e.heldout_closed_pct, e.name);
     expectNum(c["train_cost_before"], e.train_cost_before, e.name);
     expectNum(c["train_cost_after"], e.train_cost_after, e.name);
     ASSERT_EQ(c["params"].arr.size(), e.params.size());

@@ -46,6 +46,33 @@ TEST(ModelSigns, LeftRotorsRollRightFrontRotorsPitchUpCcwRotorsYawRight) {
   EXPECT_GT(quatToEuler321(x.q_WB())[0], 0.0);
 }
 
+// A rotor's thrust scale multiplies its thrust and so adds exactly its share of force and
+// moment: dT = (s - 1) kT w^2 along -z_B at r_B, tau = r_B x (0, 0, -dT); its drag torque stays.
+TEST(Model, RotorThrustScaleAddsThatRotorsForceAndMomentOnly) {
+  const Vehicle v0 = rbtest::quadX();
+  Vehicle v = v0;
+  v.rotors[0].thrust_scale = 1.1;
+  Model m0, m;
+  ASSERT_EQ(m0.init(v0), "");
+  ASSERT_EQ(m.init(v), "");
+  const State s = State::atRest(Eigen::Vector3d(0, 0, -10));
+  Input u;
+  u.u.setConstant(900.0);
+  Terms t0, t;
+  derivativeAt(m0, s, u, &t0);
+  derivativeAt(m, s, u, &t);
+  const Wrench& w0 = t0.wrench[static_cast<std::size_t>(Term::Thrust)];
+  const Wrench& w1 = t.wrench[static_cast<std::size_t>(Term::Thrust)];
+  const double dT = 0.1 * v.prop.kT_N_s2 * 900.0 * 900.0;
+  const Eigen::Vector3d r = v.rotors[0].r_B_m;
+  const Eigen::Vector3d dF(0, 0, -dT);
+  EXPECT_NEAR((w1.F_B_N - w0.F_B_N - dF).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((w1.tau_B_N_m - w0.tau_B_N_m - r.cross(dF)).norm(), 0.0, 1e-12);
+  const Wrench& q0 = t0.wrench[static_cast<std::size_t>(Term::RotorTorque)];
+  const Wrench& q1 = t.wrench[static_cast<std::size_t>(Term::RotorTorque)];
+  EXPECT_EQ(q1.tau_B_N_m, q0.tau_B_N_m);
+}
+
 TEST(Model, FreeFallIsExact) {
   Vehicle v = rbtest::quadX();
   Model m;

@@ -425,3 +425,23 @@ TEST(VehicleIo, SetOverrideReachesRotorTables) {
   EXPECT_EQ(loadErrorOf(path, {"rotor[9].spin=cw"}), path + ": rotor[9].spin: --set: no such key in the preset");
   EXPECT_EQ(loadErrorOf(path, {"rotor[x].spin=cw"}), path + ": rotor[x].spin: --set: bad index in \"rotor[x]\"");
 }
+
+namespace {
+
+// A per-rotor thrust scale (a mismatched propeller) is optional, dimensionless, 1 by default,
+// and refused outside 0.2..5 with the rotor named.
+TEST(VehicleIo, RotorThrustScaleIsOptionalAndBounded) {
+  const rb::Vehicle plain = rb::loadVehicleFromString(kBase, kFile);
+  for (int i = 0; i < plain.n_rotors; ++i) EXPECT_EQ(plain.rotors[static_cast<std::size_t>(i)].thrust_scale, 1.0);
+  const std::string first = "position = { value = [0.254558, 0.254558, 0.0], unit = \"m\", source = \"test\" }";
+  const std::string scaled =
+      edit(kBase, first, first + "\nthrust_scale = { value = 0.94, unit = \"1\", source = \"test: a chipped blade\" }");
+  const rb::Vehicle v = rb::loadVehicleFromString(scaled, kFile);
+  EXPECT_DOUBLE_EQ(v.rotors[0].thrust_scale, 0.94);
+  EXPECT_DOUBLE_EQ(v.rotors[1].thrust_scale, 1.0);
+  const std::string bad = edit(kBase, first, first + "\nthrust_scale = { value = 9, unit = \"1\", source = \"test\" }");
+  const std::string err = errorOf(bad);
+  EXPECT_NE(err.find("rotor[1].thrust_scale: must be within 0.2..5"), std::string::npos) << err;
+}
+
+}  // namespace

@@ -49,12 +49,13 @@ void gapTable(const char* id, const std::vector<rb::diag::ChannelGap>& gaps, boo
 }
 
 void ranking(const rb::diag::DiagnosisResult& r) {
-  if (!ImGui::BeginTable("ranking", 4, ImGuiTableFlags_Borders | ImGuiTableFlags_SizingFixedFit | ImGuiTableFlags_ScrollY,
+  if (!ImGui::BeginTable("ranking", 5, ImGuiTableFlags_Borders | ImGuiTableFlags_SizingFixedFit | ImGuiTableFlags_ScrollY,
                          ImVec2(0, 180)))
     return;
   ImGui::TableSetupColumn("candidate");
   ImGui::TableSetupColumn("verdict");
-  ImGui::TableSetupColumn("held-out reduction");
+  ImGui::TableSetupColumn("gap closed");
+  ImGui::TableSetupColumn("dominant channel");
   ImGui::TableSetupColumn("fitted (95 % CI)");
   ImGui::TableSetupScrollFreeze(0, 1);
   ImGui::TableHeadersRow();
@@ -68,7 +69,11 @@ void ranking(const rb::diag::DiagnosisResult& r) {
     ImGui::TableNextColumn();
     ImGui::TextUnformatted(rb::diag::toString(c.verdict));
     ImGui::TableNextColumn();
-    ImGui::Text("%+.1f %%", c.heldout_reduction_pct);
+    if (std::isfinite(c.heldout_closed_pct)) ImGui::Text("%.0f %%", c.heldout_closed_pct);
+    else ImGui::TextUnformatted("-");
+    if (ImGui::IsItemHovered()) ImGui::SetTooltip("share of the whole held-out gap above the noise floor closed, all channels");
+    ImGui::TableNextColumn();
+    ImGui::Text("%+.1f %%", -c.heldout_reduction_pct);
     ImGui::TableNextColumn();
     std::string s;
     for (const rb::diag::ParamEstimate& p : c.params) {

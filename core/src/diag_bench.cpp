@@ -2,14 +2,17 @@
 #include "rotorbench/diag_bench.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <random>
 
 #include "rotorbench/diag_candidates.hpp"
 #include "rotorbench/diagnose.hpp"
 #include "rotorbench/log_csv.hpp"
+#include "rotorbench/log_import.hpp"
 #include "rotorbench/maneuver.hpp"
 #include "rotorbench/sim.hpp"
 #include "rotorbench/vehicle_io.hpp"
@@ -101,8 +104,14 @@ std::vector<Case> cases(bool small) {
       {"mass x1.1", "mass", "mass", {1.0}},
       {"arm_length x0.9", "arm_length", "arm_length", {-1.0}},
       {"cog_offset", "cog_offset", "cog_offset", {2.0, -1.5}},
+      {"thrust_imbalance", "thrust_imbalance", "thrust_imbalance", {2.0, -1.0, 0.0}},
+      {"kQ x1.15", "kQ", "kQ", {1.5}},
+      {"back_emf: flux x1.05", "back_emf", "back_emf", {1.0, 0.0}},
+      {"climb_inflow", "climb_inflow", "climb_inflow", {-1.0}},
+      {"ground_effect", "ground_effect", "ground_effect", {}},
+      {"sensor_lowpass 10 Hz", "sensor_lowpass", "sensor_lowpass", {5.3}},
       {"rotor_drag", "rotor_drag", "rotor_drag", {3.0, 0.0}},
-      {"body_drag", "body_drag", "body_drag", {5.0, 5.0, 5.0}},
+      {"body_drag", "body_drag", "body_drag", {25.0, 25.0, 25.0}},  // CdA about 0.05 m^2: the preset's own estimate
       {"gyroscopic x3", "gyroscopic", "gyroscopic", {6.0}},
       {"latency 10 ms", "latency", "latency", {2.0}},
       {"no effect (2)", "", "", {}},
@@ -139,7 +148,12 @@ BenchResult runDiagnoseBench(const BenchOptions& o) {
   int with_effect = 0, right = 0;
   unsigned k = 0;
   for (const Case& cs : cases(o.small)) {
+    // The seed of a case depends on its place in the full list only, so --case reproduces it.
     std::mt19937 rng(o.seed * 7919u + k++);
+    if (!o.only.empty() && std::none_of(o.only.begin(), o.only.end(), [&](const std::string& s) {
+          return cs.name.find(s) != std::string::npos;
+        }))
+      continue;
     std::uniform_real_distribution<double> vary(0.9, 1.1);  // 5-10 % variation of the effect's size
     Vehicle truth = nominal;
     if (!cs.candidate.empty()) {
@@ -156,10 +170,13 @@ BenchResult runDiagnoseBench(const BenchOptions& o) {
     const double torque = cs.outside_torque_frac * nominal.mass_kg * kGravity_m_s2 * nominal.rotors[0].r_B_m.head<2>().norm();
     LogSet set;
     const Imperfections im;
-    for (const char* m : {"roll_chirp", "pitch_chirp", "yaw_chirp"}) set.train.push_back(fly(truth, m, &rng, im, torque));
-    for (const char* m : {"roll_doublet_cl", "pitch_doublet_cl", "yaw_doublet_cl"})
+    // Rate chirps on every axis, a translation excitation (airspeed, climb and descent) and a
+    // hover near the ground train; doublets and other variants of the last two are held out.
+    for (const char* m : {"roll_chirp", "pitch_chirp", "yaw_chirp", "excite_translate_cl", "ground_hover_cl"})
+      set.train.push_back(fly(truth, m, &rng, im, torque));
+    for (const char* m : {"roll_doublet_cl", "pitch_doublet_cl", "yaw_doublet_cl", "excite_translate_b_cl", "ground_hover_b_cl"})
       set.holdout.push_back(fly(truth, m, &rng, im, torque));
-    set.split = "by maneuver: the three chirps train, the three doublets are held out";
+    set.split = "by maneuver: the chirps and the first variants train, the doublets and the second variants are held out";
     DiagnoseOptions dopt;
     std::size_t rows = 0;
     for (const LogData& d : set.train) rows += d.rows;
@@ -171,9 +188,17 @@ BenchResult runDiagnoseBench(const BenchOptions& o) {
     c.expected = cs.expected;
     c.got = r.top_effect;
     c.dominant = r.dominant_channel;
-    c.correct = cs.expected == "unexplained" ? r.top_effect.empty() : r.top_effect == cs.expected;
+    // A motor-model candidate (kQ on a PMSM, back-EMF, motor lag) is judged on the rotor speeds
+    // and reported beside the airframe's top effect, which must then name nothing else.
+    const bool motor_case = std::any_of(lib.begin(), lib.end(), [&](const Candidate& x) {
+      return x.name == cs.expected && x.needs == Needs::Motor;
+    });
+    c.correct = cs.expected == "unexplained" ? r.top_effect.empty()
+                : motor_case                 ? r.motor_effect == cs.expected && r.top_effect.empty()
+                                             : r.top_effect == cs.expected;
+    if (motor_case) c.got = r.motor_effect + (r.top_effect.empty() ? "" : " + " + r.top_effect);
     for (const CandidateResult& cr : r.ranked)
-      if (cr.name == r.top_effect) c.shrink_pct = cr.heldout_reduction_pct;
+      if (cr.name == (motor_case ? r.motor_effect : r.top_effect)) c.shrink_pct = cr.heldout_reduction_pct;
     c.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_diag).count();
     c.rows = rows;
     if (!cs.expected.empty() && cs.expected != "unexplained") {
@@ -183,6 +208,33 @@ BenchResult runDiagnoseBench(const BenchOptions& o) {
     }
     if (cs.expected.empty() && !r.top_effect.empty()) ++br.false_positives;
     if (cs.expected == "unexplained") br.outside_unexplained = r.top_effect.empty();
+    if (!o.write_logs.empty()) {
+      std::string slug;
+      for (const char ch : cs.name) slug += std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
+      std::filesystem::create_directories(o.write_logs);
+      for (const LogData& d : set.train) writeLogData(d, o.write_logs + "/" + slug + "_train_" + d.file.substr(10) + ".csv");
+      for (const LogData& d : set.holdout) writeLogData(d, o.write_logs + "/" + slug + "_holdout_" + d.file.substr(10) + ".csv");
+    }
+    if (o.verbose && o.progress) {
+      o.progress("  " + cs.name + ": dominant " + r.dominant_channel + "; " + r.summary);
+      for (const ChannelGap& g : r.nominal) {
+        char b[256];
+        std::snprintf(b, sizeof b, "    gap %-5s rmse %10.4g  noise %10.4g  rms %10.4g", g.channel.c_str(), g.before.rmse,
+                      g.before.noise_floor, g.before.rmse_zero);
+        o.progress(b);
+      }
+      for (const CandidateResult& cr : r.ranked) {
+        char b[512];
+        std::snprintf(b, sizeof b, "    %-14s %-17s %+7.1f %%  %s", cr.name.c_str(), toString(cr.verdict),
+                      -cr.heldout_reduction_pct, cr.reason.c_str());
+        o.progress(b);
+        for (const ParamEstimate& pe : cr.params) {
+          std::snprintf(b, sizeof b, "        %-16s %12.5g +- %.3g (nominal %.4g) %s%s", pe.name.c_str(), pe.value, pe.sigma,
+                        pe.nominal, pe.unit.c_str(), pe.at_bound ? " AT BOUND" : "");
+          o.progress(b);
+        }
+      }
+    }
     if (o.progress) o.progress(c.name + ": named " + (c.got.empty() ? "(none)" : c.got) + (c.correct ? " (ok)" : " (WRONG)"));
     br.cases.push_back(c);
   }

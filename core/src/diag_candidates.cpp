@@ -87,6 +87,25 @@ std::vector<Candidate> candidateLibrary(const Vehicle& nominal) {
     c.experiment = "a balance test: hang the vehicle from two points and mark the plumb lines";
     lib.push_back(c);
   }
+  if (nominal.n_rotors >= 2) {
+    // Rotor i gives (1 + d_i) kT w^2; the d_i sum to zero (the last is minus the others' sum), so
+    // a common change stays kT's and the two candidates are not the same fit.
+    Candidate c;
+    c.name = "thrust_imbalance";
+    c.description = "one rotor gives more or less thrust than the others at the same speed (per-rotor kT)";
+    for (int i = 1; i < nominal.n_rotors; ++i)
+      c.params.push_back({"imbalance_" + std::to_string(i), "1", 0.0, 0.03, -0.3, 0.3});
+    c.apply = [](const double* x, Vehicle* v) {
+      double sum = 0.0;
+      for (int i = 0; i + 1 < v->n_rotors; ++i) {
+        v->rotors[static_cast<std::size_t>(i)].thrust_scale *= 1.0 + x[i];
+        sum += x[i];
+      }
+      v->rotors[static_cast<std::size_t>(v->n_rotors - 1)].thrust_scale *= 1.0 - sum;
+    };
+    c.experiment = "each motor with its own propeller on the thrust stand (rotorbench identify thrust)";
+    lib.push_back(c);
+  }
 
   // --- unmodelled effects (each switched on, with its parameters fitted from zero) ---
   {
@@ -221,11 +240,31 @@ std::vector<Candidate> candidateLibrary(const Vehicle& nominal) {
     c.apply = [](const double* x, Vehicle* v) {
       // The fits read the delay as an output shift of the replay; a simulated vehicle with this
       // candidate applied (diagnose-bench) logs its rates through a pure delay.
+      // The low-pass stays the nominal model's: none if its sensor effect is off.
+      if (!v->effects.on(Effect::Sensor)) v->effects.sensor_cutoff_Hz = 0.0;
       v->effects.set(Effect::Sensor, true);
       v->effects.sensor_latency_s = x[0];
-      v->effects.sensor_cutoff_Hz = 0.0;
     };
     c.experiment = "a log with both the command and the gyro timestamped by the same clock";
+    lib.push_back(c);
+  }
+  {
+    Candidate c;
+    c.name = "sensor_lowpass";
+    c.description = "a first-order low-pass on the logged rates (gyro filter), time constant fitted";
+    c.needs = Needs::Sensor;
+    const bool had = nominal.effects.on(Effect::Sensor) && nominal.effects.sensor_cutoff_Hz > 0.0;
+    const double tau0 = had ? 1.0 / (2.0 * kPi * nominal.effects.sensor_cutoff_Hz) : 0.0;
+    c.params = {{"filter_tau", "s", tau0, 0.003, 0.0, 0.1}};
+    c.apply = [](const double* x, Vehicle* v) {
+      // tau = 0 is no filter (cutoff 0 by the EffectParams convention). Any tau > 0 filters:
+      // the fit's first finite difference from 0 is a tiny tau, which must not read as none.
+      // The latency stays the nominal model's: none if its sensor effect is off.
+      if (!v->effects.on(Effect::Sensor)) v->effects.sensor_latency_s = 0.0;
+      v->effects.set(Effect::Sensor, true);
+      v->effects.sensor_cutoff_Hz = x[0] > 0.0 ? 1.0 / (2.0 * kPi * x[0]) : 0.0;
+    };
+    c.experiment = "the autopilot's gyro filter settings, or a log of the raw gyro beside the filtered one";
     lib.push_back(c);
   }
   return lib;

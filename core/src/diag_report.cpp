@@ -312,6 +312,7 @@ void candidateJson(JsonWriter& j, const CandidateResult& c) {
   j.key("name").str(c.name).key("description").str(c.description);
   j.key("verdict").str(toString(c.verdict)).key("reason").str(c.reason);
   j.key("heldout_reduction_pct").number(c.heldout_reduction_pct).key("bic").number(c.bic);
+  j.key("heldout_closed_pct").number(c.heldout_closed_pct);
   j.key("train_cost_before").number(c.train_cost_before).key("train_cost_after").number(c.train_cost_after);
   j.key("params").open('[');
   for (const ParamEstimate& p : c.params) {
@@ -665,7 +666,7 @@ std::string rankingSection(const DiagnosisResult& r) {
   std::string h = "<h2 id=\"which\">Which effect: candidates ranked on held-out data</h2>\n";
   if (r.ranked.empty()) return h + "<p>No candidate was fitted.</p>\n";
   h += waterfall(r) + "<table class=\"rank\">\n" +
-       headRow({"#", "candidate", "verdict and reason", "held-out reduction %", "BIC",
+       headRow({"#", "candidate", "verdict and reason", "gap closed, all channels %", "dominant-channel reduction %", "BIC",
                 "training cost before &#8594; after", "parameters (correlated pairs below)"});
   for (std::size_t i = 0; i < r.ranked.size(); ++i) {
     const CandidateResult& c = r.ranked[i];
@@ -676,7 +677,7 @@ std::string rankingSection(const DiagnosisResult& r) {
     h += "<tr>" + cell(std::to_string(i + 1), true) +
          cell("<b>" + esc(c.name) + "</b><br/><span class=\"small\">" + esc(c.description) + "</span>" + per_channel) +
          cell(badge(c.verdict) + "<br/><span class=\"small\">" + esc(c.reason) + "</span>") +
-         cell(num(c.heldout_reduction_pct, 3), true) + cell(num(c.bic, 6), true) +
+         cell(num(c.heldout_closed_pct, 3), true) + cell(num(c.heldout_reduction_pct, 3), true) + cell(num(c.bic, 6), true) +
          cell(num(c.train_cost_before) + " &#8594; " + num(c.train_cost_after), true) + cell(paramsTable(c) + correlated) +
          "</tr>\n";
   }
@@ -830,6 +831,8 @@ std::string diagnosisJson(const DiagnosisResult& r) {
   j.key("time_offset_s").number(r.time_offset_s);
   j.key("dominant_channel").str(r.dominant_channel);
   j.key("top_effect").optStr(r.top_effect);
+  j.key("alternatives").strings(r.alternatives);
+  j.key("motor_effect").optStr(r.motor_effect);
   j.key("summary").str(r.summary);
   j.key("nominal").open('[');
   for (const ChannelGap& c : r.nominal) {

@@ -104,10 +104,53 @@ GapMetrics pooledGap(const std::vector<Prediction>& ps, const std::string& c,
   return gapMetrics(m, p, logs ? std::sqrt(noise2 / logs) : 0.0);
 }
 
-// Spread (std) of a measured channel over logs: the unit its residuals are normalised by.
-double signalSpread(const std::vector<Prediction>& ps, const std::string& c) {
-  const double s = pooledGap(ps, c).rmse_mean;  // RMSE of predicting the mean = std of the signal
+// Size (RMS about zero) of a measured channel over logs: the unit its residuals are normalised
+// by, so that every channel's gap counts relative to its own signal. RMS, not the spread about
+// the mean: a held-altitude flight barely moves az about -g, yet a 10 % thrust error in it is a
+// 10 % gap, as large as a 10 % torque error in pdot.
+double signalScale(const std::vector<Prediction>& ps, const std::string& c) {
+  const double s = pooledGap(ps, c).rmse_zero;  // RMSE of predicting zero = RMS of the signal
   return s > 0.0 && std::isfinite(s) ? s : 1.0;
+}
+
+// A gap stands above its noise floor when the part above it is at least a fifth of its mean
+// square (its RMS some 12 % above the floor): noise floors are estimates, good to a few percent.
+bool aboveNoise(double rmse, double noise_floor) {
+  const double b2 = rmse * rmse, n2 = std::isfinite(noise_floor) ? noise_floor * noise_floor : 0.0;
+  return b2 - n2 > 0.2 * b2;
+}
+
+// Share of the held-out gap above the noise floor that `after` closes, over channels weighted
+// by 1 / scale^2 (see CandidateResult::heldout_closed_pct). A channel whose gap is at its noise
+// floor (aboveNoise) has nothing to close: it can only
+// count against a candidate that makes it worse. NaN if no channel has a gap to close.
+double closedShare(const std::vector<ChannelGap>& gaps, const std::map<std::string, double>& scale) {
+  double closed = 0.0, reducible = 0.0;
+  for (const ChannelGap& g : gaps) {
+    const auto it = scale.find(g.channel);
+    if (it == scale.end() || !std::isfinite(g.before.rmse) || !std::isfinite(g.after.rmse)) continue;
+    const double w = 1.0 / (it->second * it->second);
+    const double b2 = g.before.rmse * g.before.rmse, a2 = g.after.rmse * g.after.rmse;
+    const double n2 = std::isfinite(g.before.noise_floor) ? g.before.noise_floor * g.before.noise_floor : 0.0;
+    if (aboveNoise(g.before.rmse, g.before.noise_floor)) {
+      closed += w * (b2 - a2);
+      reducible += w * (b2 - n2);
+    } else {
+      closed += w * std::min(0.0, b2 - a2);
+    }
+  }
+  return reducible > 0.0 ? closed / reducible : NAN;
+}
+
+// Held-out cost of predictions over channels, weighted as closedShare.
+double weightedMeanSquare(const std::vector<Prediction>& ps, const std::vector<std::string>& chans,
+                          const std::map<std::string, double>& scale) {
+  double s = 0.0;
+  for (const std::string& c : chans) {
+    const double r = pooledGap(ps, c).rmse;
+    if (std::isfinite(r)) s += r * r / (scale.at(c) * scale.at(c));
+  }
+  return s;
 }
 
 ChannelGap channelGap(const std::string& c, const GapMetrics& before, const GapMetrics& after) {
@@ -146,7 +189,11 @@ struct Context {
   int n_rotors;
   EqSet train_eq, hold_eq;
   std::vector<Prediction> train_nominal, hold_nominal;
-  std::map<std::string, double> sigma;  // per channel: std of the measured training signal
+  // Per channel, the fits' residual unit: the channel's noise floor, so that a fit is weighted
+  // least squares by the measurement noise (a 0.05 m/s^2 body-drag force in az counts as what
+  // it is against the accelerometer's noise, not against the 9.8 m/s^2 of gravity).
+  std::map<std::string, double> fit_sigma;
+  std::map<std::string, double> scale;  // per channel: RMS of the measured training signal (signalScale)
   std::string dominant;
   Context(const Vehicle& v, const DiagnoseOptions& opt, std::vector<LogData> tf, const std::vector<LogData>& h)
       : nominal(v), o(opt), train_fit(std::move(tf)), holdout(h), n_rotors(v.n_rotors),
@@ -164,7 +211,8 @@ struct Context {
         const auto im = p.measured.find(c);
         const auto ip = p.predicted.find(c);
         if (im == p.measured.end() || ip == p.predicted.end()) continue;
-        const double s = sigma.at(c);
+        const auto f = fit_sigma.find(c);
+        const double s = f != fit_sigma.end() ? f->second : scale.at(c);
         for (std::size_t k = 0; k < im->second.size(); ++k) r->push_back((ip->second[k] - im->second[k]) / s);
       }
   }
@@ -238,7 +286,7 @@ CandidateResult evaluateCandidate(Context& ctx, const Candidate& c) {
       cr.reason = "the logs lack the inputs or rotor speeds a motor replay needs; " + c.experiment;
       return cr;
     }
-    for (const std::string& ch : chans) ctx.sigma[ch] = signalSpread(nominal_train, ch);
+    for (const std::string& ch : chans) ctx.scale[ch] = signalScale(nominal_train, ch);
   } else {
     nominal_hold = ctx.hold_nominal;
   }
@@ -301,6 +349,7 @@ CandidateResult evaluateCandidate(Context& ctx, const Candidate& c) {
                                     pooledGap(fitted_hold, ch, raws, ctx.o.smoothing_s));
     cr.heldout.push_back(g);
   }
+  cr.heldout_closed_pct = 100.0 * closedShare(cr.heldout, ctx.scale);
   const std::string dom = c.needs == Needs::Motor ? "w1" : ctx.dominant;
   const ChannelGap* d = nullptr;
   for (const ChannelGap& g : cr.heldout)
@@ -310,8 +359,10 @@ CandidateResult evaluateCandidate(Context& ctx, const Candidate& c) {
   // How much the candidate moves the prediction at all (identifiability of a switch or a fit
   // that stayed at nominal): training cost change relative to the residual count.
   const double moved = std::fabs(cost_off - fit.cost) / std::max<double>(1.0, static_cast<double>(fit.residuals));
-  // The reduction that counts: the share of the dominant channel's gap above its noise floor.
-  const double closed = d && std::isfinite(d->closed_pct) ? d->closed_pct / 100.0 : 0.0;
+  // The reduction that counts: the share of the whole held-out gap above the noise floor, over
+  // all the channels the candidate is judged on (a kT error shows in pdot, qdot and az; an arm
+  // length error in pdot and qdot only; an inertia error in one axis).
+  const double closed = std::isfinite(cr.heldout_closed_pct) ? cr.heldout_closed_pct / 100.0 : 0.0;
   const bool conditioned = std::isfinite(fit.condition) && fit.condition < 1e12;
   if (!c.params.empty() && (!conditioned || worst_rel_sigma > 10.0)) {
     cr.verdict = Verdict::NotIdentifiable;
@@ -320,7 +371,10 @@ CandidateResult evaluateCandidate(Context& ctx, const Candidate& c) {
   } else if (c.params.empty() && moved < 1e-6) {
     cr.verdict = Verdict::NotIdentifiable;
     cr.reason = "switching it on changes nothing in this log; " + c.experiment;
-  } else if (closed >= 0.15 && significant && d && d->after.rmse < d->before.rmse) {
+  } else if (!std::isfinite(cr.heldout_closed_pct)) {
+    cr.verdict = Verdict::NotSupported;
+    cr.reason = "the held-out gap is at the noise floor: nothing to explain";
+  } else if (closed >= 0.15 && significant) {
     cr.verdict = Verdict::Supported;
     cr.reason = "closes " + fmt("%.0f", 100.0 * closed) + " % of the held-out gap above the noise floor";
   } else {
@@ -355,20 +409,24 @@ DiagnosisResult diagnoseData(const Vehicle& nominal, const LogSet& data, const D
           std::to_string(data.holdout.size()) + " held-out log(s)");
   if (!ctx.train_eq.evaluate(nominal, &ctx.train_nominal) || !ctx.hold_eq.evaluate(nominal, &ctx.hold_nominal))
     throw InputError(nominal.source_file, 0, "vehicle", "the nominal model cannot be evaluated");
-  // Normalisation per channel: the measured training signal's spread.
-  for (const std::string& c : channelsOf(Needs::Airframe, ctx.hold_nominal[0], ctx.n_rotors))
-    ctx.sigma[c] = signalSpread(ctx.train_nominal, c);
   // 3. Where: the nominal held-out gap per channel (equation error and output error).
-  double worst = -1.0;
+  double worst = -INFINITY, worst_any = -INFINITY;
+  std::string any_dominant;
   for (const std::string& c : channelsOf(Needs::Airframe, ctx.hold_nominal[0], ctx.n_rotors)) {
     const GapMetrics g = pooledGap(ctx.hold_nominal, c, &data.holdout, o.smoothing_s);
     res.nominal.push_back(channelGap(c, g, g));
-    // Dominant: the largest gap above the noise floor relative to the signal, among channels
-    // whose signal stands clear of their noise (an accelerometer axis near hover does not).
-    const double reducible = (g.rmse * g.rmse - g.noise_floor * g.noise_floor) / (ctx.sigma[c] * ctx.sigma[c]);
-    const bool resolved = !(g.noise_floor > 0.0) || ctx.sigma[c] > 3.0 * g.noise_floor;
-    if (resolved && reducible > worst) worst = reducible, ctx.dominant = c;
+    // Normalisation per channel: the measured training signal's RMS, but at least three noise
+    // floors, so that a channel with no signal (ay in a hover: pure noise) does not weigh a
+    // noise-sized gap as if it were its whole signal.
+    ctx.scale[c] = std::max(signalScale(ctx.train_nominal, c), std::isfinite(g.noise_floor) ? 3.0 * g.noise_floor : 0.0);
+    if (std::isfinite(g.noise_floor) && g.noise_floor > 1e-6 * ctx.scale[c]) ctx.fit_sigma[c] = g.noise_floor;
+    // Dominant: the largest gap above the noise floor relative to the signal's RMS.
+    const double n2 = std::isfinite(g.noise_floor) ? g.noise_floor * g.noise_floor : 0.0;
+    const double reducible = (g.rmse * g.rmse - n2) / (ctx.scale[c] * ctx.scale[c]);
+    if (reducible > worst_any) worst_any = reducible, any_dominant = c;
+    if (aboveNoise(g.rmse, g.noise_floor) && reducible > worst) worst = reducible, ctx.dominant = c;
   }
+  if (ctx.dominant.empty()) ctx.dominant = any_dominant;  // every gap at its noise floor
   res.dominant_channel = ctx.dominant;
   OutputErrorOptions oe;
   oe.window_s = o.window_s;
@@ -400,17 +458,23 @@ DiagnosisResult diagnoseData(const Vehicle& nominal, const LogSet& data, const D
   std::stable_sort(res.ranked.begin(), res.ranked.end(), [](const CandidateResult& a, const CandidateResult& b) {
     const bool sa = a.verdict == Verdict::Supported, sb = b.verdict == Verdict::Supported;
     if (sa != sb) return sa;
+    const double ka = std::isfinite(a.heldout_closed_pct) ? a.heldout_closed_pct : -INFINITY;
+    const double kb = std::isfinite(b.heldout_closed_pct) ? b.heldout_closed_pct : -INFINITY;
+    if (ka != kb) return ka > kb;
     return a.heldout_reduction_pct > b.heldout_reduction_pct;
   });
-  // Forward-stepwise combination of supported airframe candidates, each step kept only if the
-  // held-out gap of the dominant channel drops by at least 5 % more and BIC improves.
+  // Forward-stepwise combination of supported candidates (all but the motor's), each step kept only if the
+  // weighted held-out RMS gap over all airframe channels (closedShare's weights) drops by at least
+  // 5 % more and BIC improves.
   std::vector<const Candidate*> chosen;
   double best_rmse = INFINITY, best_bic = INFINITY;
   std::vector<Prediction> best_pred;
   for (const CandidateResult& cr : res.ranked) {
     if (cr.verdict != Verdict::Supported || static_cast<int>(chosen.size()) >= o.max_combination) continue;
     const Candidate* c = by_name[cr.name];
-    if (c->needs != Needs::Airframe) continue;
+    // Timing and sensor candidates join as the vehicle's sensor effect (latency, low-pass),
+    // which the equation-error replay applies to its predicted rates.
+    if (c->needs == Needs::Motor) continue;
     std::vector<const Candidate*> trial = chosen;
     trial.push_back(c);
     Candidate joint;
@@ -427,7 +491,7 @@ DiagnosisResult diagnoseData(const Vehicle& nominal, const LogSet& data, const D
     const FitOutcome fit = fitParameters(joint.params, ctx.trainingResiduals(joint, chans));
     std::vector<Prediction> hold;
     if (!fit.ok || !ctx.predict(joint, fit.value, true, &hold)) continue;
-    const double rmse = pooledGap(hold, ctx.dominant, &data.holdout, o.smoothing_s).rmse;
+    const double rmse = std::sqrt(weightedMeanSquare(hold, chans, ctx.scale));
     const double b = bic(fit.cost, fit.residuals, joint.params.size());
     if (chosen.empty() || (rmse < 0.95 * best_rmse && b < best_bic)) {
       chosen = trial;
@@ -439,17 +503,18 @@ DiagnosisResult diagnoseData(const Vehicle& nominal, const LogSet& data, const D
   for (const Candidate* c : chosen) res.combination.push_back(c->name);
   const std::vector<Prediction>& aug = chosen.empty() ? ctx.hold_nominal : best_pred;
   for (const ChannelGap& n : res.nominal)
-    if (ctx.sigma.count(n.channel)) res.combined.push_back(channelGap(n.channel, n.before, pooledGap(aug, n.channel, &data.holdout, o.smoothing_s)));
-  // The top effect explains the dominant (airframe) channel; motor candidates are judged on the
-  // rotor speeds and reported beside it.
-  res.top_effect = chosen.empty() ? "" : chosen.front()->name;
+    if (ctx.scale.count(n.channel)) res.combined.push_back(channelGap(n.channel, n.before, pooledGap(aug, n.channel, &data.holdout, o.smoothing_s)));
+  // The top effect: the best-ranked supported candidate of the airframe, sensor and timing
+  // groups; motor candidates are judged on the rotor speeds and reported beside it.
   for (const CandidateResult& cr : res.ranked)
     if (res.top_effect.empty() && cr.verdict == Verdict::Supported && by_name[cr.name]->needs != Needs::Motor)
       res.top_effect = cr.name;
   std::string motor_finding;
   for (const CandidateResult& cr : res.ranked)
-    if (motor_finding.empty() && cr.verdict == Verdict::Supported && by_name[cr.name]->needs == Needs::Motor)
+    if (motor_finding.empty() && cr.verdict == Verdict::Supported && by_name[cr.name]->needs == Needs::Motor) {
       motor_finding = "; in the motor model, " + cr.name + " " + cr.reason + " of the rotor speeds";
+      res.motor_effect = cr.name;
+    }
   // 5. How far, in words, and the overlays.
   if (res.top_effect.empty()) {
     res.summary = "no candidate explains the gap: the largest held-out gap is in " + ctx.dominant +
@@ -459,6 +524,17 @@ DiagnosisResult diagnoseData(const Vehicle& nominal, const LogSet& data, const D
     for (const CandidateResult& cr : res.ranked)
       if (cr.name == res.top_effect) top = &cr;
     res.summary = "the gap lies mostly in " + ctx.dominant + "; " + res.top_effect + " explains it: " + top->reason;
+    for (const CandidateResult& cr : res.ranked)
+      if (cr.name != res.top_effect && cr.verdict == Verdict::Supported && by_name[cr.name]->needs != Needs::Motor &&
+          cr.heldout_closed_pct >= top->heldout_closed_pct - 10.0)
+        res.alternatives.push_back(cr.name);
+    if (!res.alternatives.empty()) {
+      std::string names;
+      for (const std::string& n : res.alternatives) names += (names.empty() ? "" : ", ") + n;
+      res.summary += "; " + names + " explain" + (res.alternatives.size() == 1 ? "s" : "") +
+                     " nearly as much: this log cannot tell " + (res.alternatives.size() == 1 ? "it" : "them") +
+                     " from " + res.top_effect;
+    }
     if (res.combination.size() > 1) {
       std::string names;
       for (const std::string& n : res.combination) names += (names.empty() ? "" : " + ") + n;

@@ -136,7 +136,7 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
     w_cmd[i] = pmsm_ ? 0.0 : commandedSpeed(in.u[i]);
     const double w = instant_ ? w_cmd[i] : s.x[13 + i];
     w_i[i] = w;
-    const double T0 = kT * w * std::fabs(w);
+    const double T0 = kT * rg.thrust_scale * w * std::fabs(w);
     double T = T0;
     double Q = kQ * w * std::fabs(w);
     thrust_Fz -= T0;
@@ -147,6 +147,7 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
       if (e.on(Effect::ClimbInflow)) {
         // Axial velocity of the disc: climbing (moving along -z_B) is positive.
         aero_.thrustTorque(w, -v_hub_B[2], &T, &Q);
+        T *= rg.thrust_scale;
         inflow += thrustWrench(rg.r_B_m, T - T0);
       }
       if (ground_effect_) {

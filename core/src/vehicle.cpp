@@ -92,6 +92,8 @@ std::string validate(const Vehicle& v) {
     if (r.r_B_m.norm() > 20.0)
       return "rotor[" + std::to_string(i + 1) + "].position: over 20 m from the centre of gravity (mm as m?)";
     if (r.spin != 1 && r.spin != -1) return "rotor[" + std::to_string(i + 1) + "].spin: must be ccw or cw";
+    if (!(r.thrust_scale >= 0.2 && r.thrust_scale <= 5.0))
+      return "rotor[" + std::to_string(i + 1) + "].thrust_scale: must be within 0.2..5 (1 = the propeller's kT)";
   }
   const PropellerParams& p = v.prop;
   if (!(p.kT_N_s2 > 0.0) || !std::isfinite(p.kT_N_s2)) return "propeller.kT: must be > 0";

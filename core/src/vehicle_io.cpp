@@ -153,6 +153,7 @@ Vehicle readVehicle(const toml::table& root, const std::string& file) {
       RotorGeometry& g = v.rotors[static_cast<std::size_t>(i)];
       g.r_B_m = t.quantity3("position", Dim::Length, true);
       g.spin = t.choice("spin", {"ccw", "cw"}, true) == "ccw" ? 1 : -1;
+      g.thrust_scale = t.quantity("thrust_scale", Dim::Dimensionless, false, 1.0);
       t.finish();
       ++i;
     }

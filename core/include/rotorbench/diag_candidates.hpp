@@ -24,6 +24,7 @@ enum class Needs {
   Airframe,  ///< body wrench from logged rotor speeds: equation error of pdot..rdot, ax..az
   Motor,     ///< rotor speed from logged inputs: output error of w1..wN
   Timing,    ///< a shift of the outputs against the inputs
+  Sensor,    ///< a filter on the logged rates: the equation-error replay filters its prediction alike
 };
 
 struct Candidate {

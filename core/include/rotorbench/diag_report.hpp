@@ -15,6 +15,9 @@
 //     "time_offset_s": number,             estimated input-to-output offset applied
 //     "dominant_channel": string,          channel the reductions are measured on
 //     "top_effect": string | null,         null: no candidate explains the gap
+//     "alternatives": [string],            supported candidates within 10 points of the top's
+//                                          heldout_closed_pct: the log cannot tell them apart
+//     "motor_effect": string | null,       best supported motor-model candidate (on w1..wN)
 //     "summary": string,                   the answer in words
 //     "nominal": [ { "channel", "unit", "before": Gap } ],        held-out gap, nominal model
 //     "ranked": [ {                                               best first
@@ -22,6 +25,8 @@
 //         "verdict": "supported" | "not supported" | "not identifiable",
 //         "reason": string,                why (and which experiment would tell)
 //         "heldout_reduction_pct": number, on the dominant channel
+//         "heldout_closed_pct": number | null, share of the whole held-out gap above the noise
+//                                          floor closed, all its channels (the ranking's key)
 //         "bic": number, "train_cost_before": number, "train_cost_after": number,
 //         "params": [ { "name", "unit": string, "nominal", "value", "sigma": number,
 //                       "ci95": [lo, hi], "bounds": [lower, upper], "at_bound": bool } ],

@@ -71,7 +71,11 @@ struct CandidateResult {
   std::vector<std::string> correlated;  ///< "a ~ b (rho 0.97)" for |rho| > 0.9
   double train_cost_before = 0.0, train_cost_after = 0.0;
   std::vector<ChannelGap> heldout;  ///< per channel, nominal vs this candidate, held-out data
-  double heldout_reduction_pct = 0.0;  ///< on the dominant channel
+  double heldout_reduction_pct = 0.0;  ///< RMSE reduction on the dominant channel
+  /// Share of the whole held-out gap above the noise floor that the candidate closes, over all
+  /// the channels it is judged on, each weighted by 1 / RMS(signal)^2 so units cancel:
+  /// sum (before^2 - after^2) / sum (before^2 - noise^2), in percent. The ranking's key.
+  double heldout_closed_pct = 0.0;
   double bic = 0.0;
   Verdict verdict = Verdict::NotSupported;
   std::string reason;  ///< why this verdict (and, if not identifiable, which experiment would tell)
@@ -96,6 +100,10 @@ struct DiagnosisResult {
   std::vector<std::string> combination;    ///< forward-stepwise selection (may be empty)
   std::vector<ChannelGap> combined;        ///< held-out gap with the combination
   std::string top_effect;                  ///< "" = no candidate explains the gap
+  std::string motor_effect;                ///< best supported motor-model candidate ("" = none), judged on w1..wN
+  /// Other supported candidates that close nearly as much of the gap as the top effect (within
+  /// 10 points of its heldout_closed_pct): this log cannot tell them from it.
+  std::vector<std::string> alternatives;
   std::string summary;                     ///< the answer in words
   std::vector<Overlay> overlays;
   double seconds = 0.0;                    ///< wall time of the diagnosis

@@ -33,6 +33,9 @@ const char* toString(InputKind k);
 struct RotorGeometry {
   Eigen::Vector3d r_B_m = Eigen::Vector3d::Zero();  ///< hub position from CoG, body FRD [m]
   int spin = 1;  ///< +1: counter-clockwise seen from above (spin axis -z_B); -1: clockwise
+  /// This rotor's thrust relative to kT w^2 [1]: a chipped, bent or mismatched propeller, or a
+  /// weak motor mount (the diagnosis' per-motor thrust imbalance). 1 = as the propeller table.
+  double thrust_scale = 1.0;
 };
 
 struct PropellerParams {
