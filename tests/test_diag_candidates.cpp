@@ -17,7 +17,9 @@ rb::State busyState(const rb::Vehicle& v) {
   x.omega_B() = Eigen::Vector3d(0.4, -0.3, 0.2);
   x.v_W() = Eigen::Vector3d(3.0, -1.0, -1.5);
   const double w = std::sqrt(v.mass_kg * rb::kGravity_m_s2 / (v.n_rotors * v.prop.kT_N_s2));
-  for (int i = 0; i < v.n_rotors; ++i) x.w()[i] = w * (1.0 + 0.03 * i);
+  // Unequal speeds whose spin-weighted sum is not zero for any spin pattern of the presets
+  // (1.00, 1.03, 1.08, 1.15), so the rotors' net angular momentum shows.
+  for (int i = 0; i < v.n_rotors; ++i) x.w()[i] = w * (1.0 + 0.02 * i + 0.01 * i * i);
   return x;
 }
 
@@ -63,7 +65,7 @@ TEST_P(Library, NominalValuesKeepTheModelAndOthersChangeIt) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Presets, Library, ::testing::Values("enroute_qc730", "crazyflie21_brushed", "f450"));
+INSTANTIATE_TEST_SUITE_P(Presets, Library, ::testing::Values("enroute_qc730", "crazyflie21_brushed", "f450", "fpv5_gimbal", "iris"));
 
 TEST(DiagCandidates, InertiaScaleActsOnItsAxisOnly) {
   const rb::Vehicle v0 = rb::loadVehicle("enroute_qc730");
@@ -128,6 +130,59 @@ TEST(DiagCandidates, SensorLowpassSetsOnlyTheCorner) {
   c.apply(&tau, &w);
   EXPECT_NEAR(w.effects.sensor_cutoff_Hz, 1.0 / (2.0 * rb::kPi * 0.01), 1e-9);
   EXPECT_EQ(w.effects.sensor_latency_s, 0.0);
+}
+
+}  // namespace
+
+namespace {
+
+bool has(const std::vector<rb::diag::Candidate>& lib, const std::string& name) {
+  for (const rb::diag::Candidate& c : lib)
+    if (c.name == name) return true;
+  return false;
+}
+
+// Candidates exist where the vehicle can have their effect: the gimbal's on the stand, battery
+// sag with duty inputs through a pack, motor lag with first-order motors; a parameter-free
+// switch the preset already has on (rotor_accel on the QC730) would be the nominal model itself.
+TEST(DiagCandidates, LibraryFollowsTheVehicle) {
+  const rb::Vehicle qc = rb::loadVehicle("enroute_qc730");
+  const std::vector<rb::diag::Candidate> lq = rb::diag::candidateLibrary(qc);
+  EXPECT_TRUE(has(lq, "back_emf"));
+  EXPECT_FALSE(has(lq, "motor_lag"));
+  EXPECT_FALSE(has(lq, "gimbal_inertia"));
+  EXPECT_FALSE(has(lq, "battery_sag"));
+  ASSERT_TRUE(qc.effects.on(rb::Effect::RotorAccel));
+  EXPECT_FALSE(has(lq, "rotor_accel"));
+  EXPECT_TRUE(has(lq, "ground_effect"));
+
+  const rb::Vehicle fpv = rb::loadVehicle("fpv5_gimbal");
+  const std::vector<rb::diag::Candidate> lg = rb::diag::candidateLibrary(fpv);
+  EXPECT_TRUE(has(lg, "gimbal_inertia"));
+  EXPECT_TRUE(has(lg, "gimbal_friction"));
+  EXPECT_TRUE(has(lg, "motor_lag"));
+  // Ring inertia fitted larger slows the roll response: the roll acceleration falls as
+  // 1 / (J + I_ring), seed 002 eq. 3.
+  const rb::diag::Candidate& gi = candidate(lg, "gimbal_inertia");
+  rb::Vehicle heavier = fpv;
+  std::vector<double> x = rb::diag::nominalValues(gi);
+  x[0] += fpv.J_B_kg_m2(0, 0);
+  gi.apply(x.data(), &heavier);
+  EXPECT_DOUBLE_EQ(heavier.effects.gimbal_ring_inertia_kg_m2[0], fpv.effects.gimbal_ring_inertia_kg_m2[0] + fpv.J_B_kg_m2(0, 0));
+
+  rb::Vehicle duty = qc;
+  duty.motor.input = rb::InputKind::Duty;
+  duty.battery.enabled = true;
+  const std::vector<rb::diag::Candidate> ld = rb::diag::candidateLibrary(duty);
+  ASSERT_TRUE(has(ld, "battery_sag"));
+  const rb::diag::Candidate& bs = candidate(ld, "battery_sag");
+  EXPECT_EQ(bs.needs, rb::diag::Needs::Motor);
+  ASSERT_EQ(bs.params.size(), 1u);
+  EXPECT_DOUBLE_EQ(bs.params[0].nominal, qc.battery.internal_resistance_ohm);
+  rb::Vehicle weak = duty;
+  const double R = 0.1;
+  bs.apply(&R, &weak);
+  EXPECT_DOUBLE_EQ(weak.battery.internal_resistance_ohm, 0.1);
 }
 
 }  // namespace

@@ -72,25 +72,20 @@ bool DiagnosisSession::poll() {
     std::lock_guard<std::mutex> lock(shared_->m);
     if (!shared_->done) return false;
   }
+  collect();
+  return true;
+}
+
+void DiagnosisSession::wait() {
+  if (running()) collect();  // join() blocks until the worker has stored its result
+}
+
+void DiagnosisSession::collect() {
   worker_.join();
   std::lock_guard<std::mutex> lock(shared_->m);
   error = shared_->error;
   has_result = shared_->ok;
   if (has_result) result = std::move(shared_->result);
-  return true;
-}
-
-void DiagnosisSession::wait() {
-  if (worker_.joinable()) {
-    while (true) {
-      {
-        std::lock_guard<std::mutex> lock(shared_->m);
-        if (shared_->done) break;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-  }
-  poll();
 }
 
 std::vector<std::string> DiagnosisSession::progress() const {

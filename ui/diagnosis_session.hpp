@@ -29,7 +29,7 @@ struct DiagnosisSession {
   bool running() const;
   /// Collect a finished diagnosis (call every frame); true when a result or error just arrived.
   bool poll();
-  /// Block until the running diagnosis ends (tests, shutdown); then poll().
+  /// Block until the running diagnosis ends (tests, shutdown) and collect it as poll() does.
   void wait();
   std::vector<std::string> progress() const;  ///< the lines so far, of the current or last run
 
@@ -42,6 +42,7 @@ struct DiagnosisSession {
   std::string applyTop(Workbench& wb);
 
  private:
+  void collect();  // join the finished worker, take its result or error
   struct Shared;
   std::shared_ptr<Shared> shared_;
   std::thread worker_;

@@ -41,7 +41,7 @@ LogData fly(const Vehicle& truth, const std::string& maneuver, std::mt19937* rng
   LogData d;
   d.file = "synthetic " + maneuver;
   std::vector<std::string> cols = {"t", "p", "q", "r", "qw", "qx", "qy", "qz", "vx", "vy", "vz", "z", "ax", "ay", "az"};
-  const std::string up = truth.motor.input == InputKind::Voltage ? "u" : "thr";
+  const std::string up = inputColumnPrefix(truth.motor.input);
   for (int i = 1; i <= n; ++i) cols.push_back(up + std::to_string(i)), cols.push_back("w" + std::to_string(i));
   d.columns = cols;
   std::normal_distribution<double> g(0.0, 1.0);
@@ -110,6 +110,10 @@ std::vector<Case> cases(bool small) {
       {"climb_inflow", "climb_inflow", "climb_inflow", {-1.0}},
       {"ground_effect", "ground_effect", "ground_effect", {}},
       {"sensor_lowpass 10 Hz", "sensor_lowpass", "sensor_lowpass", {5.3}},
+      // Only in the libraries of vehicles that can have them (skipped on the others):
+      {"motor_lag x1.6", "motor_lag", "motor_lag", {2.0}},
+      {"gimbal_inertia +0.3 J", "gimbal_inertia", "gimbal_inertia", {3.0, 3.0, 3.0}},
+      {"gimbal_friction", "gimbal_friction", "gimbal_friction", {3.0, 3.0, 3.0, 3.0, 3.0, 3.0}},
       {"rotor_drag", "rotor_drag", "rotor_drag", {3.0, 0.0}},
       {"body_drag", "body_drag", "body_drag", {25.0, 25.0, 25.0}},  // CdA about 0.05 m^2: the preset's own estimate
       {"gyroscopic x3", "gyroscopic", "gyroscopic", {6.0}},
@@ -126,18 +130,24 @@ std::vector<Case> cases(bool small) {
 std::string BenchResult::table() const {
   std::string s;
   char b[256];
-  std::snprintf(b, sizeof b, "%-28s %-14s %-14s %-4s %7s  %-8s %7s %6s\n", "case", "expected", "named", "ok", "shrink",
+  std::snprintf(b, sizeof b, "%-28s %-16s %-16s %-4s %7s  %-8s %7s %6s\n", "case", "expected", "named", "ok", "shrink",
                 "dominant", "rows", "s");
   s += b;
   for (const BenchCaseResult& c : cases) {
-    std::snprintf(b, sizeof b, "%-28s %-14s %-14s %-4s %6.0f%%  %-8s %7zu %6.2f\n", c.name.c_str(),
+    std::snprintf(b, sizeof b, "%-28s %-16s %-16s %-4s %6.0f%%  %-8s %7zu %6.2f\n", c.name.c_str(),
                   c.expected.empty() ? "(none)" : c.expected.c_str(), c.got.empty() ? "(none)" : c.got.c_str(),
-                  c.correct ? "yes" : "NO", c.shrink_pct, c.dominant.c_str(), c.rows, c.seconds);
+                  c.correct ? "yes" : c.among_alternatives ? "alt" : "NO", c.shrink_pct, c.dominant.c_str(), c.rows, c.seconds);
     s += b;
   }
   std::snprintf(b, sizeof b, "top-1 %.0f %% (target >= 90), median shrink %.0f %% (target >= 70), false positives %d (target 0), outside case %s\n",
                 top1_pct, median_shrink_pct, false_positives, outside_unexplained ? "unexplained (ok)" : "ATTRIBUTED");
-  return s + b;
+  s += b;
+  const long alt = std::count_if(cases.begin(), cases.end(), [](const BenchCaseResult& c) { return c.among_alternatives; });
+  if (alt > 0) {
+    std::snprintf(b, sizeof b, "alt: %ld case(s) where the hidden effect was named beside the top one as indistinguishable in these logs\n", alt);
+    s += b;
+  }
+  return s;
 }
 
 BenchResult runDiagnoseBench(const BenchOptions& o) {
@@ -160,7 +170,10 @@ BenchResult runDiagnoseBench(const BenchOptions& o) {
       const Candidate* c = nullptr;
       for (const Candidate& x : lib)
         if (x.name == cs.candidate) c = &x;
-      if (!c) throw std::runtime_error("diagnose-bench: no candidate " + cs.candidate + " for " + o.vehicle);
+      if (!c) {
+        if (o.progress) o.progress(cs.name + ": skipped (" + cs.candidate + " is not in " + o.vehicle + "'s library)");
+        continue;
+      }
       std::vector<double> v = nominalValues(*c);
       const double f = vary(rng);
       for (std::size_t i = 0; i < v.size() && i < cs.offset_scales.size(); ++i)
@@ -197,6 +210,7 @@ BenchResult runDiagnoseBench(const BenchOptions& o) {
                 : motor_case                 ? r.motor_effect == cs.expected && r.top_effect.empty()
                                              : r.top_effect == cs.expected;
     if (motor_case) c.got = r.motor_effect + (r.top_effect.empty() ? "" : " + " + r.top_effect);
+    c.among_alternatives = !c.correct && std::find(r.alternatives.begin(), r.alternatives.end(), cs.expected) != r.alternatives.end();
     for (const CandidateResult& cr : r.ranked)
       if (cr.name == (motor_case ? r.motor_effect : r.top_effect)) c.shrink_pct = cr.heldout_reduction_pct;
     c.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_diag).count();

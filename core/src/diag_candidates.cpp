@@ -3,6 +3,7 @@
 // own size (mass, inertia, hover thrust), so the library fits a 35 g Crazyflie and a 3 kg QC730.
 #include "rotorbench/diag_candidates.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace rb::diag {
@@ -113,9 +114,11 @@ std::vector<Candidate> candidateLibrary(const Vehicle& nominal) {
     c.name = "rate_damping";
     c.description = "linear aerodynamic rate damping -D omega (seed 002 tau_D)";
     // A damping time constant J / D of 1 s is a strong effect; bounds allow ten times that.
-    c.params = {{"damping_x", "N m s/rad", 0.0, 0.1 * J[0], 0.0, 10.0 * J[0]},
-                {"damping_y", "N m s/rad", 0.0, 0.1 * J[1], 0.0, 10.0 * J[1]},
-                {"damping_z", "N m s/rad", 0.0, 0.1 * J[2], 0.0, 10.0 * J[2]}};
+    // Nominal: the preset's damping if it models it (fpv5_gimbal, seed 002), else none.
+    const Eigen::Vector3d D0 = nominal.effects.on(Effect::RateDamping) ? nominal.effects.rate_damping_N_m_s
+                                                                        : Eigen::Vector3d::Zero();
+    for (int a = 0; a < 3; ++a)
+      c.params.push_back({std::string("damping_") + axes[a], "N m s/rad", D0[a], 0.1 * J[a], 0.0, D0[a] + 10.0 * J[a]});
     c.apply = [](const double* x, Vehicle* v) {
       v->effects.set(Effect::RateDamping, true);
       v->effects.rate_damping_N_m_s = Eigen::Vector3d(x[0], x[1], x[2]);
@@ -128,9 +131,9 @@ std::vector<Candidate> candidateLibrary(const Vehicle& nominal) {
     c.name = "body_drag";
     c.description = "quadratic body drag -1/2 rho CdA |v| v per body axis";
     const double a = std::pow(nominal.mass_kg / 1000.0, 2.0 / 3.0);  // ~ frontal area of a body of that mass [m^2]
-    c.params = {{"cda_x", "m^2", 0.0, 0.1 * a, 0.0, 20.0 * a},
-                {"cda_y", "m^2", 0.0, 0.1 * a, 0.0, 20.0 * a},
-                {"cda_z", "m^2", 0.0, 0.1 * a, 0.0, 20.0 * a}};
+    const Eigen::Vector3d C0 = nominal.effects.on(Effect::BodyDrag) ? nominal.effects.body_cda_m2 : Eigen::Vector3d::Zero();
+    for (int k = 0; k < 3; ++k)
+      c.params.push_back({std::string("cda_") + axes[k], "m^2", C0[k], 0.1 * a, 0.0, C0[k] + 20.0 * a});
     c.apply = [](const double* x, Vehicle* v) {
       v->effects.set(Effect::BodyDrag, true);
       v->effects.body_cda_m2 = Eigen::Vector3d(x[0], x[1], x[2]);
@@ -144,8 +147,10 @@ std::vector<Candidate> candidateLibrary(const Vehicle& nominal) {
     c.description = "rotor drag and blade flapping (Hoffmann et al. 2007), proportional to w v_perp";
     // Rotor drag of a few percent of hover thrust per m/s of in-plane airspeed.
     const double k = 0.03 * T_h / w_h;
-    c.params = {{"k_drag", "N/((rad/s)(m/s))", 0.0, k, 0.0, 20.0 * k},
-                {"k_flap", "N m/((rad/s)(m/s))", 0.0, 0.1 * k * arm, -20.0 * k * arm, 20.0 * k * arm}};
+    const bool on = nominal.effects.on(Effect::RotorDrag);
+    const double kd0 = on ? nominal.effects.rotor_drag_k_N_s2 : 0.0, kf0 = on ? nominal.effects.flap_k_N_m_s2 : 0.0;
+    c.params = {{"k_drag", "N/((rad/s)(m/s))", kd0, k, 0.0, kd0 + 20.0 * k},
+                {"k_flap", "N m/((rad/s)(m/s))", kf0, 0.1 * k * arm, kf0 - 20.0 * k * arm, kf0 + 20.0 * k * arm}};
     c.apply = [](const double* x, Vehicle* v) {
       v->effects.set(Effect::RotorDrag, true);
       v->effects.rotor_drag_k_N_s2 = x[0];
@@ -168,10 +173,10 @@ std::vector<Candidate> candidateLibrary(const Vehicle& nominal) {
     c.experiment = "steady climbs and descents at 2-6 m/s (thesis Table 4.2)";
     lib.push_back(c);
   }
-  {
+  if (!nominal.effects.on(Effect::GroundEffect)) {
     Candidate c;
     c.name = "ground_effect";
-    c.switches_on = !nominal.effects.on(Effect::GroundEffect);
+    c.switches_on = true;
     c.description = "Cheeseman-Bennett thrust increase near the ground";
     c.params = {};
     c.apply = [](const double*, Vehicle* v) { v->effects.set(Effect::GroundEffect, true); };
@@ -192,14 +197,58 @@ std::vector<Candidate> candidateLibrary(const Vehicle& nominal) {
     c.experiment = "fast yaw rotation combined with roll and pitch rates";
     lib.push_back(c);
   }
-  {
+  // A switch without parameters that the nominal model already has on is the nominal model:
+  // nothing to test, so it is left out.
+  if (!nominal.effects.on(Effect::RotorAccel)) {
     Candidate c;
     c.name = "rotor_accel";
-    c.switches_on = !nominal.effects.on(Effect::RotorAccel);
+    c.switches_on = true;
     c.description = "reaction torque of rotor acceleration -J_r w_dot about each spin axis";
     c.params = {};
     c.apply = [](const double*, Vehicle* v) { v->effects.set(Effect::RotorAccel, true); };
     c.experiment = "yaw doublets with fast collective changes";
+    lib.push_back(c);
+  }
+  if (nominal.effects.on(Effect::Gimbal)) {
+    // On the test stand (seeds 002, 004): the rings' inertia adds to the vehicle's per axis
+    // (I_total = I_drone + I_gimbal, seed 002 eq. 3) and the bearings brake it.
+    const Eigen::Vector3d I0 = nominal.effects.gimbal_ring_inertia_kg_m2;
+    Candidate ci;
+    ci.name = "gimbal_inertia";
+    ci.description = "the gimbal rings' inertia, added to the vehicle's per body axis, differs from the preset";
+    for (int a = 0; a < 3; ++a)
+      ci.params.push_back({std::string("ring_inertia_") + axes[a], "kg m^2", I0[a], 0.1 * J[a], 0.0, I0[a] + 5.0 * J[a]});
+    ci.apply = [](const double* x, Vehicle* v) { v->effects.gimbal_ring_inertia_kg_m2 = Eigen::Vector3d(x[0], x[1], x[2]); };
+    ci.experiment = "a swing test of the empty gimbal per axis (rotorbench identify bifilar on the rings)";
+    lib.push_back(ci);
+    Candidate cf;
+    cf.name = "gimbal_friction";
+    cf.description = "the gimbal bearings' viscous and dry friction per axis differ from the preset";
+    const Eigen::Vector3d d0 = nominal.effects.gimbal_viscous_N_m_s, c0 = nominal.effects.gimbal_coulomb_N_m;
+    for (int a = 0; a < 3; ++a)  // viscous: a damping time J / D of 10 s is one scale
+      cf.params.push_back({std::string("viscous_") + axes[a], "N m s/rad", d0[a], 0.1 * J[a], 0.0, d0[a] + 10.0 * J[a]});
+    const double tau_ref = 0.01 * T_h * arm;  // dry friction of 1 % of one rotor's hover moment
+    for (int a = 0; a < 3; ++a)
+      cf.params.push_back({std::string("coulomb_") + axes[a], "N m", c0[a], tau_ref, 0.0, c0[a] + 20.0 * tau_ref});
+    cf.apply = [](const double* x, Vehicle* v) {
+      v->effects.gimbal_viscous_N_m_s = Eigen::Vector3d(x[0], x[1], x[2]);
+      v->effects.gimbal_coulomb_N_m = Eigen::Vector3d(x[3], x[4], x[5]);
+    };
+    cf.experiment = "spin-down of the unpowered vehicle on the gimbal per axis";
+    lib.push_back(cf);
+  }
+  if (nominal.motor.model == MotorModel::Pmsm && nominal.motor.input == InputKind::Duty && nominal.battery.enabled) {
+    // Duty inputs scale the pack's terminal voltage, which sags with the current through its
+    // internal resistance: a weak or cold pack shows as rotor speeds falling under load.
+    Candidate c;
+    c.name = "battery_sag";
+    c.description = "the battery's internal resistance (terminal-voltage sag under load) differs from the preset";
+    c.needs = Needs::Motor;
+    const double R0 = nominal.battery.internal_resistance_ohm;
+    const double s = std::max(0.3 * R0, 0.002 * nominal.battery.cells);
+    c.params = {{"internal_resistance", "ohm", R0, s, 0.0, R0 + 20.0 * s}};
+    c.apply = [](const double* x, Vehicle* v) { v->battery.internal_resistance_ohm = x[0]; };
+    c.experiment = "a load test of the pack: terminal voltage at two steady currents";
     lib.push_back(c);
   }
   {
@@ -266,6 +315,15 @@ std::vector<Candidate> candidateLibrary(const Vehicle& nominal) {
     };
     c.experiment = "the autopilot's gyro filter settings, or a log of the raw gyro beside the filtered one";
     lib.push_back(c);
+  }
+  if (nominal.effects.on(Effect::Gimbal)) {
+    // On the stand the vehicle does not translate (model.hpp: the gimbal fixes its position, no
+    // airspeed, no height change): what only translation shows cannot be tested there.
+    const auto translational = [](const Candidate& c) {
+      return c.name == "mass" || c.name == "body_drag" || c.name == "rotor_drag" || c.name == "climb_inflow" ||
+             c.name == "ground_effect";
+    };
+    lib.erase(std::remove_if(lib.begin(), lib.end(), translational), lib.end());
   }
   return lib;
 }

@@ -122,8 +122,8 @@ bool aboveNoise(double rmse, double noise_floor) {
 
 // Share of the held-out gap above the noise floor that `after` closes, over channels weighted
 // by 1 / scale^2 (see CandidateResult::heldout_closed_pct). A channel whose gap is at its noise
-// floor (aboveNoise) has nothing to close: it can only
-// count against a candidate that makes it worse. NaN if no channel has a gap to close.
+// floor (not aboveNoise) has nothing to close: it can only count against a candidate that makes
+// it worse. NaN if no channel has a gap to close.
 double closedShare(const std::vector<ChannelGap>& gaps, const std::map<std::string, double>& scale) {
   double closed = 0.0, reducible = 0.0;
   for (const ChannelGap& g : gaps) {

@@ -25,6 +25,9 @@ struct BenchCaseResult {
   std::string expected;  ///< candidate name, "" for no effect, "unexplained" for outside the library
   std::string got;       ///< top effect ("" = no candidate explains the gap)
   bool correct = false;
+  /// Not the top effect, but named beside it as indistinguishable in this log (alternatives):
+  /// on a gimbal stand, say, vehicle and ring inertia are one parameter per axis.
+  bool among_alternatives = false;
   double shrink_pct = 0.0;  ///< held-out gap of the dominant channel closed by the top effect
   std::string dominant;
   std::size_t rows = 0;   ///< log rows diagnosed (training + held out, 500 Hz)

@@ -43,8 +43,12 @@ struct Candidate {
 
 /// The library for a vehicle: every switchable effect of the core and the parameter errors
 /// (inertia per axis, kT and kQ scale, centre-of-gravity offset, arm length, mass, motor lag,
-/// time offset). Candidates whose effect the vehicle cannot have (gimbal on a free-flying
-/// vehicle, PMSM on a speed-input preset) are left out.
+/// time offset, per-rotor thrust imbalance, sensor low-pass; gimbal inertia and friction on the
+/// stand; battery sag with duty inputs). Candidates whose effect the vehicle cannot have are left
+/// out: gimbal on a free-flying vehicle, back-EMF on a non-PMSM preset, motor lag on a PMSM,
+/// translation effects (mass, drags, climb inflow, ground effect) on the gimbal, and parameter-
+/// free switches the preset already has on (they would be the nominal model itself). Where the
+/// preset models an effect, the candidate's nominal values are the preset's.
 std::vector<Candidate> candidateLibrary(const Vehicle& nominal);
 
 /// The parameter values under the nominal model.
