@@ -325,6 +325,12 @@ TEST_F(LogImport, DataErrorsNameFileLineColumn) {
                 "[log]\n[channels]\nt = { column = \"t\", unit = \"s\" }\n"
                 "quat = { columns = [\"a\", \"b\", \"c\", \"d\"], unit = \"1\" }\n");
   EXPECT_EQ(msg.rfind(data() + ":3: quat: quaternion of norm 2", 0), 0u) << msg;
+  // A unit slip in the mapping: rpm declared as rad/s gives 12 000 "rad/s" (114 000 rpm); the
+  // same plausibility bounds as Log CSV v1, after conversion, with the data line.
+  msg = errorOf("t,rpm1\n0,5000\n0.1,12000\n",
+                "[log]\n[channels]\nt = { column = \"t\", unit = \"s\" }\nw1 = { column = \"rpm1\", unit = \"rad/s\" }\n");
+  EXPECT_EQ(msg, data() + ":3: rpm1: 12000 after the mapping's unit, scale and offset (channel w1) is outside "
+                          "-10000..10000 rad/s: rpm logged as rad/s?") << msg;
   // Everything dropped.
   msg = errorOf("t,rpm1\n0,1\n0.1,2\n", "[log]\nskip_rows = 1\n" + toml.substr(6));
   EXPECT_NE(msg.find("fewer than 2 rows left after skip_rows = 1"), std::string::npos) << msg;

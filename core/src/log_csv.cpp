@@ -160,6 +160,12 @@ const ChannelLimit* channelLimit(const std::string& c) {
 }
 }  // namespace
 
+std::string implausibleValue(const std::string& channel, double v) {
+  const ChannelLimit* lim = channelLimit(channel);
+  if (!lim || (v >= lim->lo && v <= lim->hi)) return "";
+  return "outside " + limitText(*lim) + ": " + lim->hint;
+}
+
 LogData readLogCsv(const std::string& path) {
   checkFileSize(path, kMaxLogFileBytes, "a log");
   std::ifstream f(path, std::ios::binary);

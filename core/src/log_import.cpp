@@ -535,6 +535,13 @@ std::vector<double> convertColumn(const NumericTable& t, int col, std::size_t fr
               " (channel " + c.name.str() + ")");
     }
     v.push_back((raw * c.scale + c.offset) * c.unit.a + c.unit.b);
+    if (const std::string why = implausibleValue(c.name.str(), v.back()); !why.empty()) {
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%.6g", v.back());
+      throw InputError(t.file, t.lines[k], nc.name,
+                       std::string(buf) + " after the mapping's unit, scale and offset (channel " + c.name.str() + ") is " +
+                           why);
+    }
   }
   return v;
 }

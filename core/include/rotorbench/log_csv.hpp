@@ -70,6 +70,10 @@ struct LogData {
 /// The per-motor input column prefix of a motor.input kind: "u" (voltage), "thr" (throttle),
 /// "duty", "wcmd" (commanded speed) or "T" (thrust).
 const char* inputColumnPrefix(InputKind k);
+/// The plausibility bound of a Log CSV v1 channel (SI): "" when v lies inside it or the channel
+/// has none, else "outside -250..250 rad/s: deg/s logged as rad/s?". A value outside is a unit
+/// slip at the source, never a flight: readLogCsv and the mapping importer refuse it.
+std::string implausibleValue(const std::string& channel, double v);
 /// Is this a column name of Log CSV v1 (or a Rotorbench extension)?
 bool isLogColumn(const std::string& name);
 /// Read a Log CSV v1 file. Throws InputError naming file, line and column on malformed input
