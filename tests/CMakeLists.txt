@@ -10,6 +10,13 @@ set(ROTORBENCH_TESTS
   test_ident_step test_ident_prop test_diag_fit test_diag_candidates test_diagnose test_diag_metrics test_log_import
   test_diag_report test_diag_replay test_alog test_alog_ulog test_alog_dataflash test_alog_blackbox test_alog_map
   test_bad_input test_soak)
+# A hang guard, not a speed check: the sanitizer build (-O1, ASan + UBSan) runs the end-to-end
+# tests (the small diagnose-bench, the soaks) several times slower than the normal one.
+if(ROTORBENCH_SANITIZE)
+  set(ROTORBENCH_TEST_TIMEOUT 1500)
+else()
+  set(ROTORBENCH_TEST_TIMEOUT 600)
+endif()
 foreach(t IN LISTS ROTORBENCH_TESTS)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${t}.cpp)
     add_executable(${t} ${t}.cpp)
@@ -18,7 +25,7 @@ foreach(t IN LISTS ROTORBENCH_TESTS)
       ROTORBENCH_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
       ROTORBENCH_CLI="$<TARGET_FILE:rotorbench>"
       ROTORBENCH_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-    gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+    gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${ROTORBENCH_TEST_TIMEOUT})
   endif()
 endforeach()
 

@@ -185,11 +185,17 @@ BenchResult runDiagnoseBench(const BenchOptions& o) {
     const Imperfections im;
     // Rate chirps on every axis, a translation excitation (airspeed, climb and descent) and a
     // hover near the ground train; doublets and other variants of the last two are held out.
-    for (const char* m : {"roll_chirp", "pitch_chirp", "yaw_chirp", "excite_translate_cl", "ground_hover_cl"})
-      set.train.push_back(fly(truth, m, &rng, im, torque));
-    for (const char* m : {"roll_doublet_cl", "pitch_doublet_cl", "yaw_doublet_cl", "excite_translate_b_cl", "ground_hover_b_cl"})
-      set.holdout.push_back(fly(truth, m, &rng, im, torque));
-    set.split = "by maneuver: the chirps and the first variants train, the doublets and the second variants are held out";
+    // The CI subset's cases (inertia, rate damping, none, outside) need the rate flights only.
+    std::vector<const char*> train = {"roll_chirp", "pitch_chirp", "yaw_chirp"};
+    std::vector<const char*> hold = {"roll_doublet_cl", "pitch_doublet_cl", "yaw_doublet_cl"};
+    if (!o.small) {
+      train.insert(train.end(), {"excite_translate_cl", "ground_hover_cl"});
+      hold.insert(hold.end(), {"excite_translate_b_cl", "ground_hover_b_cl"});
+    }
+    for (const char* m : train) set.train.push_back(fly(truth, m, &rng, im, torque));
+    for (const char* m : hold) set.holdout.push_back(fly(truth, m, &rng, im, torque));
+    set.split = o.small ? "by maneuver: the chirps train, the doublets are held out"
+                        : "by maneuver: the chirps and the first variants train, the doublets and the second variants are held out";
     DiagnoseOptions dopt;
     std::size_t rows = 0;
     for (const LogData& d : set.train) rows += d.rows;

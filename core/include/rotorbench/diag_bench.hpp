@@ -13,7 +13,7 @@ namespace rb::diag {
 struct BenchOptions {
   std::string vehicle = "enroute_qc730";
   unsigned seed = 1;
-  bool small = false;  ///< the CI subset: a few cases
+  bool small = false;  ///< the CI subset: four cases, on the rate chirps and doublets only
   std::vector<std::string> only;  ///< run only the cases whose names contain one of these
   std::string write_logs;         ///< if set, a folder: each case's logs are written there as Log CSV v1
   bool verbose = false;           ///< progress also lists every candidate's verdict per case
