@@ -2,7 +2,10 @@
 // effect on, and whole doublet runs per second. Real-time factor = 1e-4 s / (time per step).
 #include <benchmark/benchmark.h>
 
+#include <cmath>
+
 #include "rotorbench/integrators.hpp"
+#include "rotorbench/motor.hpp"
 #include "rotorbench/sim.hpp"
 #include "rotorbench/trim.hpp"
 #include "rotorbench/vehicle_io.hpp"
@@ -42,6 +45,85 @@ void stepBench(benchmark::State& st, bool all_effects, IntegratorKind k) {
   st.counters["realtime_x"] = benchmark::Counter(1e-4 * double(st.iterations()), benchmark::Counter::kIsRate);
 }
 
+// The machine's floor for the nominal model: the same vehicle (four rotors, algebraic PMSM
+// current, gyroscopic and rotor-acceleration torques, diagonal inertia) written by hand as one
+// straight function with every constant folded, integrated by the same rk4Step on the same
+// 30-element state. It has none of the model's switches, named terms or general geometry, so it
+// is what "ns per RK4 step" can be on this machine at best; BM_Rk4StepNominal / this ratio is
+// the cost of the general model. Not a product path: nothing else uses it.
+struct MinimalQuad {
+  double kT, kQ, J_r, inv_J_r, inv_m, m_g, i_per_V, i_per_w, tau_per_A;
+  double x[4], y[4], spin[4];
+  Eigen::Vector3d J, inv_J;
+  double V[4];
+  void operator()(const State::Vec& s, State::Vec* d) const {
+    const double qw = s[6], qx = s[7], qy = s[8], qz = s[9];
+    const double p = s[10], q = s[11], r = s[12];
+    double Fz = 0, tx = 0, ty = 0, tz = 0, hz = 0;
+    for (int i = 0; i < 4; ++i) {
+      const double w = s[13 + i], w2 = w * std::fabs(w);
+      const double T = kT * w2, Q = kQ * w2;
+      const double w_dot = (tau_per_A * (i_per_V * V[i] - i_per_w * w) - Q) * inv_J_r;
+      Fz -= T;
+      tx -= y[i] * T;
+      ty += x[i] * T;
+      tz += spin[i] * (Q + J_r * w_dot);
+      hz -= spin[i] * J_r * w;
+      (*d)[13 + i] = w_dot;
+    }
+    // v_dot_W = g e3 + R_WB (0, 0, Fz) / m: only the third column of R_WB is needed.
+    d->segment<3>(0) = s.segment<3>(3);
+    (*d)[3] = 2 * (qx * qz + qw * qy) * Fz * inv_m;
+    (*d)[4] = 2 * (qy * qz - qw * qx) * Fz * inv_m;
+    (*d)[5] = m_g * inv_m + (1 - 2 * (qx * qx + qy * qy)) * Fz * inv_m;
+    (*d)[6] = 0.5 * (-qx * p - qy * q - qz * r);
+    (*d)[7] = 0.5 * (qw * p + qy * r - qz * q);
+    (*d)[8] = 0.5 * (qw * q - qx * r + qz * p);
+    (*d)[9] = 0.5 * (qw * r + qx * q - qy * p);
+    (*d)[10] = (tx - q * hz - (J[2] - J[1]) * q * r) * inv_J[0];
+    (*d)[11] = (ty + p * hz - (J[0] - J[2]) * r * p) * inv_J[1];
+    (*d)[12] = tz * inv_J[2] - (J[1] - J[0]) * p * q * inv_J[2];
+    d->tail<State::kDim - 17>().setZero();
+  }
+};
+
+void BM_Rk4StepMinimalReference(benchmark::State& st) {
+  const Vehicle v = benchVehicle(false);
+  Model m;
+  if (!m.init(v).empty()) st.SkipWithError("init");
+  const TrimResult t = trim(m, 0.0, 10.0);
+  const PmsmCoefficients c = PmsmCoefficients::of(v.motor);
+  MinimalQuad f{v.prop.kT_N_s2, v.prop.kQ_N_m_s2, v.prop.rotor_inertia_kg_m2, 1.0 / v.prop.rotor_inertia_kg_m2,
+                1.0 / v.mass_kg, v.mass_kg * kGravity_m_s2, c.i_per_V, c.i_per_w, c.tau_per_A, {}, {}, {},
+                v.J_B_kg_m2.diagonal(), v.J_B_kg_m2.diagonal().cwiseInverse(), {}};
+  for (int i = 0; i < 4; ++i) {
+    f.x[i] = v.rotors[static_cast<std::size_t>(i)].r_B_m[0];
+    f.y[i] = v.rotors[static_cast<std::size_t>(i)].r_B_m[1];
+    f.spin[i] = v.rotors[static_cast<std::size_t>(i)].spin;
+    f.V[i] = t.u[i];
+  }
+  State x = t.state;
+  x.v_W() = Eigen::Vector3d(2.0, 0.5, -0.5);
+  x.omega_B() = Eigen::Vector3d(0.1, -0.1, 0.05);
+  // A floor only counts if it computes the same thing: its derivative must be the model's.
+  State d_model, d_ref;
+  Input u;
+  u.u = t.u;
+  m.derivative(x, u, &d_model);
+  f(x.x, &d_ref.x);
+  if ((d_model.x - d_ref.x).norm() > 1e-9 * d_model.x.norm()) st.SkipWithError("reference differs from the model");
+  const State x0 = x;
+  long n = 0;
+  for (auto _ : st) {
+    if (++n % 10000 == 0) x = x0;
+    rk4Step(f, x.x, 1e-4);
+    x.q_WB().normalize();
+    benchmark::DoNotOptimize(x.x.data());
+    benchmark::ClobberMemory();
+  }
+  st.counters["realtime_x"] = benchmark::Counter(1e-4 * double(st.iterations()), benchmark::Counter::kIsRate);
+}
+
 void BM_Rk4StepNominal(benchmark::State& st) { stepBench(st, false, IntegratorKind::Rk4); }
 void BM_Rk4StepAllEffects(benchmark::State& st) { stepBench(st, true, IntegratorKind::Rk4); }
 void BM_EulerStepNominal(benchmark::State& st) { stepBench(st, false, IntegratorKind::Euler); }
@@ -60,6 +142,7 @@ void BM_RollDoubletRun(benchmark::State& st) {
 }
 }  // namespace
 
+BENCHMARK(BM_Rk4StepMinimalReference);
 BENCHMARK(BM_Rk4StepNominal);
 BENCHMARK(BM_Rk4StepAllEffects);
 BENCHMARK(BM_EulerStepNominal);

@@ -4,7 +4,9 @@
 #include <cmath>
 
 #include "rotorbench/integrators.hpp"
+#include "rotorbench/motor.hpp"
 #include "rotorbench/trim.hpp"
+#include "rotorbench/vehicle_io.hpp"
 #include "test_util.hpp"
 
 using namespace rb;
@@ -269,4 +271,49 @@ TEST(Model, HotPathTermsEqualThePureEffectFunctions) {
   EXPECT_NEAR((t[Term::RotorAccel].tau_B_N_m - accel).norm(), 0.0, 1e-12);
   EXPECT_NEAR((t[Term::Gyroscopic].tau_B_N_m - gyroscopicTorque_B(s.omega_B(), h)).norm(), 0.0, 1e-12);
   EXPECT_GT(t[Term::RotorAccel].tau_B_N_m.norm(), 0.0);
+}
+
+TEST(Model, AllRotorSlotsAtOnceEqualThePerRotorDefinitions) {
+  // The derivative handles every rotor slot at once (fixed-size arrays, unused slots masked).
+  // On every shipped vehicle: commanded speeds are the scalar map's, motor currents and rates are
+  // the pure motor functions', and slots past n_rotors stay exactly zero even with junk inputs.
+  for (const std::string& name : listPresets("vehicles")) {
+    const Vehicle v = loadVehicle(name);
+    Model m;
+    ASSERT_EQ(m.init(v), "") << name;
+    const int n = v.n_rotors;
+    double lo, hi;
+    m.inputRange(&lo, &hi);
+    Input u;
+    for (int i = 0; i < kMaxRotors; ++i) u.u[i] = lo + (hi - lo) * (0.3 + 0.05 * i);  // junk past n too
+    State s = State::atRest(Eigen::Vector3d(0, 0, -10), 0.0);
+    for (int i = 0; i < kMaxRotors; ++i) s.w()[i] = 0.4 * v.prop.max_speed_rad_s * (1.0 + 0.1 * i);
+    Terms t;
+    State sd;
+    m.derivative(s, u, &sd, &t);
+    const RotorArray w_cmd = m.commandedSpeeds(u.u);
+    for (int i = 0; i < kMaxRotors; ++i) {
+      if (i >= n) {
+        EXPECT_EQ(sd.w()[i], 0.0) << name << " slot " << i;
+        EXPECT_EQ(sd.i_q()[i], 0.0) << name << " slot " << i;
+        EXPECT_EQ(t.thrust_N[i], 0.0) << name << " slot " << i;
+        EXPECT_EQ(w_cmd[i], 0.0) << name << " slot " << i;
+        continue;
+      }
+      if (v.motor.model == MotorModel::Pmsm) {
+        const double V = v.motor.input == InputKind::Duty ? u.u[i] * t.battery_V : u.u[i];
+        if (v.motor.inductance_H == 0.0) {
+          EXPECT_NEAR(t.current_A[i], pmsmCurrent_A(v.motor, V, s.w()[i]), 1e-9 * (1.0 + std::fabs(t.current_A[i]))) << name;
+        }
+        EXPECT_NEAR(sd.w()[i], (pmsmTorque_N_m(v.motor, t.current_A[i]) - t.torque_N_m[i]) / v.prop.rotor_inertia_kg_m2,
+                    1e-9 * (1.0 + std::fabs(sd.w()[i]))) << name;
+      } else {
+        EXPECT_NEAR(w_cmd[i], m.commandedSpeed(u.u[i]), 1e-12 * (1.0 + w_cmd[i])) << name;
+        if (v.motor.model == MotorModel::FirstOrder) {
+          EXPECT_NEAR(sd.w()[i], firstOrderSpeedRate(s.w()[i], w_cmd[i], v.motor.tau_up_s, v.motor.tau_down_s),
+                      1e-9 * (1.0 + std::fabs(sd.w()[i]))) << name;
+        }
+      }
+    }
+  }
 }

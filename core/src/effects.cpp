@@ -106,25 +106,27 @@ void AxialRotorModel::thrustTorque(double w, double Vc, double* T_out, double* Q
     T = K * w * (pw - u);
     vi = u - Vc;
   } else {
-    // Descent (vortex ring, windmill): no closed form. Newton on f(T) = T - K w (pw - Vc - v_i(T)),
-    // which is increasing in T, with dv_i/dT = v_h / (2T) (r - x r') from v_i = v_h r(V_c / v_h).
-    T = std::fmax(kT * w * w, 1e-12);
-    vi = 0.0;
+    // Descent (vortex ring, windmill): no closed form. Newton in the hover induced velocity
+    // v_h = sqrt(T / 2 rho A) instead of T, so that an iteration needs no square root:
+    // g(v_h) = a v_h^2 - K w (pw - Vc - v_h r(Vc / v_h)) = 0, increasing in v_h, with
+    // g' = 2 a v_h + K w (r - x r') from v_i = v_h r(x), x = Vc / v_h.
+    double vh = std::sqrt(std::fmax(kT * w * w, 1e-12) / a);
+    double r = 1.0, dr = 0.0;
     for (int it = 0; it < 20; ++it) {
-      const double vh = std::sqrt(T / a);
       const double x = Vc / vh;
-      double r, dr;
       inflowRatio(x, &r, &dr);
-      vi = r * vh;
-      const double f = T - K * w * (pw - Vc - vi);
-      const double fp = 1.0 + K * w * vh / (2.0 * T) * (r - x * dr);
-      double Tn = T - f / fp;
-      if (!(Tn > 0.0)) Tn = 0.5 * T;  // stay on the physical branch
-      const bool done = std::fabs(Tn - T) <= 1e-13 * (1.0 + T);
-      T = Tn;
+      const double g = a * vh * vh - K * w * (pw - Vc - vh * r);
+      const double gp = 2.0 * a * vh + K * w * (r - x * dr);
+      double vh_next = vh - g / gp;
+      if (!(vh_next > 0.0)) vh_next = 0.5 * vh;  // stay on the physical branch
+      // T = a v_h^2, so this is the relative change of T below 1e-13.
+      const bool done = std::fabs(vh_next - vh) <= 0.5e-13 * (1.0 + vh);
+      vh = vh_next;
       if (done) break;
     }
-    vi = inducedVelocity_m_s(T, Vc, disc_area_m2, rho);
+    inflowRatio(Vc / vh, &r, &dr);
+    T = a * vh * vh;
+    vi = vh * r;
   }
   const double T_static = kT * w * w;
   // Torque: profile part unchanged, induced part T (Vc + v_i) / w replaces its static value.

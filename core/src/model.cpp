@@ -46,6 +46,25 @@ std::string Model::init(const Vehicle& vehicle) {
   instant_ = v_.motor.model == MotorModel::Instant;
   any_rotor_effect_ = v_.effects.on(Effect::ClimbInflow) || ground_effect_ || v_.effects.on(Effect::RotorDrag);
   rotor_radius_m_ = 0.5 * v_.prop.diameter_m;
+  climb_inflow_ = v_.effects.on(Effect::ClimbInflow);
+  rotor_drag_ = v_.effects.on(Effect::RotorDrag);
+  pmsm_c_ = PmsmCoefficients::of(v_.motor);
+  inv_tau_up_ = v_.motor.tau_up_s > 0.0 ? 1.0 / v_.motor.tau_up_s : 0.0;
+  inv_tau_down_ = v_.motor.tau_down_s > 0.0 ? 1.0 / v_.motor.tau_down_s : 0.0;
+  kT_i_.setZero();
+  x_i_.setZero();
+  y_i_.setZero();
+  spin_i_.setZero();
+  active_.setConstant(false);
+  inv_kT_ = 1.0 / v_.prop.kT_N_s2;
+  for (int i = 0; i < v_.n_rotors; ++i) {
+    active_[i] = true;
+    const RotorGeometry& rg = v_.rotors[static_cast<std::size_t>(i)];
+    kT_i_[i] = v_.prop.kT_N_s2 * rg.thrust_scale;
+    x_i_[i] = rg.r_B_m[0];
+    y_i_[i] = rg.r_B_m[1];
+    spin_i_[i] = double(rg.spin);
+  }
   if (v_.effects.on(Effect::ClimbInflow)) {
     const std::string err = aero_.init(v_.prop.kT_N_s2, v_.prop.kQ_N_m_s2, v_.prop.diameter_m,
                                        v_.prop.pitch_m, v_.air_density_kg_m3);
@@ -69,6 +88,17 @@ double Model::commandedSpeed(double u) const {
     case InputKind::Throttle: return throttleToSpeed(v_.motor, u);
     default: return 0.0;
   }
+}
+
+RotorArray Model::commandedSpeeds(const RotorArray& u) const {
+  RotorArray w = RotorArray::Zero();
+  switch (v_.motor.input) {
+    case InputKind::Speed: w = u; break;
+    case InputKind::Thrust: w = (u > 0.0).select((u * inv_kT_).sqrt(), 0.0); break;
+    case InputKind::Throttle: w = v_.motor.throttle_gain_rad_s * u + v_.motor.throttle_offset_rad_s; break;
+    default: break;
+  }
+  return active_.select(w, 0.0);
 }
 
 void Model::rotorThrustTorque(double w, double Vc, double* T, double* Q) const {
@@ -121,34 +151,37 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
   const Eigen::Matrix3d R_WB = quatToRotation(q_WB);
   const Eigen::Vector3d omega_B = s.omega_B();
   // Air-relative velocity in body axes (still air). On the gimbal the body does not translate.
-  const Eigen::Vector3d v_B = gimbal_ ? Eigen::Vector3d::Zero() : Eigen::Vector3d(R_WB.transpose() * s.v_W());
-  const double kT = v_.prop.kT_N_s2, kQ = v_.prop.kQ_N_m_s2, J_r = v_.prop.rotor_inertia_kg_m2;
+  const bool airspeed_used = any_rotor_effect_ || e.on(Effect::BodyDrag);
+  const Eigen::Vector3d v_B = (gimbal_ || !airspeed_used) ? Eigen::Vector3d::Zero()
+                                                          : Eigen::Vector3d(R_WB.transpose() * s.v_W());
+  const double kQ = v_.prop.kQ_N_m_s2, J_r = v_.prop.rotor_inertia_kg_m2;
 
   // --- Stage 1: rotor aerodynamics from the rotor speeds ---
-  double T_i[kMaxRotors], Q_i[kMaxRotors], w_i[kMaxRotors], w_cmd[kMaxRotors];
-  double thrust_Fz = 0.0, thrust_tx = 0.0, thrust_ty = 0.0;  // static thrust and its moments
-  double drag_tz = 0.0;                                      // rotor drag torque, about z_B
-  double h_z = 0.0;                                          // rotor angular momentum, z_B
+  // All rotor slots at once as fixed-size arrays (SIMD, no per-rotor branches); the constants of
+  // slots past n_rotors are zero and their outputs are masked, so they contribute nothing.
+  const RotorArray u = active_.select(in.u, 0.0);
+  const RotorArray w_cmd = pmsm_ ? RotorArray(RotorArray::Zero()) : commandedSpeeds(u);
+  const RotorArray w_i = instant_ ? w_cmd : RotorArray(s.w());
+  const RotorArray w_abs_w = w_i * w_i.abs();  // signed w^2: a reversed rotor pushes the other way
+  const RotorArray T0_i = kT_i_ * w_abs_w;     // static thrust kT w^2 (000 eq. 1.6)
+  RotorArray T_i = T0_i;
+  RotorArray Q_i = kQ * w_abs_w;               // static drag torque kQ w^2
+  const double thrust_Fz = -T0_i.sum();        // static thrust and its moments
+  const double thrust_tx = -(y_i_ * T0_i).sum();
+  const double thrust_ty = (x_i_ * T0_i).sum();
   Wrench inflow, ground, rotor_drag;
   Eigen::Vector3d tau_flap = Eigen::Vector3d::Zero();
-  for (int i = 0; i < n; ++i) {
-    const RotorGeometry& rg = v_.rotors[static_cast<std::size_t>(i)];
-    w_cmd[i] = pmsm_ ? 0.0 : commandedSpeed(in.u[i]);
-    const double w = instant_ ? w_cmd[i] : s.x[13 + i];
-    w_i[i] = w;
-    const double T0 = kT * rg.thrust_scale * w * std::fabs(w);
-    double T = T0;
-    double Q = kQ * w * std::fabs(w);
-    thrust_Fz -= T0;
-    thrust_tx -= rg.r_B_m[1] * T0;
-    thrust_ty += rg.r_B_m[0] * T0;
-    if (any_rotor_effect_) {
+  if (any_rotor_effect_) {
+    for (int i = 0; i < n; ++i) {
+      const RotorGeometry& rg = v_.rotors[static_cast<std::size_t>(i)];
       const Eigen::Vector3d v_hub_B = v_B + omega_B.cross(rg.r_B_m);
-      if (e.on(Effect::ClimbInflow)) {
+      const double w = w_i[i];
+      double T = T0_i[i], Q = Q_i[i];
+      if (climb_inflow_) {
         // Axial velocity of the disc: climbing (moving along -z_B) is positive.
         aero_.thrustTorque(w, -v_hub_B[2], &T, &Q);
         T *= rg.thrust_scale;
-        inflow += thrustWrench(rg.r_B_m, T - T0);
+        inflow += thrustWrench(rg.r_B_m, T - T0_i[i]);
       }
       if (ground_effect_) {
         const double h = -(s.p_W() + R_WB * rg.r_B_m)[2];  // rotor height above ground z_W = 0
@@ -156,20 +189,21 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
         ground += thrustWrench(rg.r_B_m, dT);
         T += dT;
       }
-      if (e.on(Effect::RotorDrag)) {
+      if (rotor_drag_) {
         rotor_drag += rotorDragWrench(rg.r_B_m, w, v_hub_B, e.rotor_drag_k_N_s2);
         tau_flap += flappingTorque_B(w, v_hub_B, e.flap_k_N_m_s2);
       }
+      T_i[i] = T;
+      Q_i[i] = Q;
     }
-    // Spin axis n = -spin z_B: drag torque on the body -Q n = spin Q z_B; momentum J_r w n.
-    drag_tz += rg.spin * Q;
-    h_z -= rg.spin * J_r * w;
-    T_i[i] = T;
-    Q_i[i] = Q;
   }
+  // Spin axis n = -spin z_B: drag torque on the body -Q n = spin Q z_B; momentum J_r w n.
+  const double drag_tz = (spin_i_ * Q_i).sum();
+  const double h_z = -J_r * (spin_i_ * w_i).sum();
 
   // --- Stage 2: motors (and battery) ---
-  double w_dot[kMaxRotors], V_i[kMaxRotors], I_i[kMaxRotors], di_dt[kMaxRotors];
+  RotorArray w_dot = RotorArray::Zero(), V_i = RotorArray::Zero(), I_i = RotorArray::Zero(),
+             di_dt = RotorArray::Zero();
   double battery_V = 0.0, battery_A = 0.0;
   if (pmsm_) {
     const bool duty = mp.input == InputKind::Duty;
@@ -180,31 +214,23 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
     // converge since R_int is small against the motors' back-EMF impedance.
     const int passes = duty ? 3 : 1;
     for (int pass = 0; pass < passes; ++pass) {
-      double P = 0.0;
-      for (int i = 0; i < n; ++i) {
-        V_i[i] = duty ? in.u[i] * Vbus : in.u[i];
-        I_i[i] = inductive ? s.x[13 + kMaxRotors + i] : pmsmCurrent_A(mp, V_i[i], w_i[i]);
-        if (bat) P += pmsmPower_W(mp, I_i[i], w_i[i]);
-      }
+      V_i = duty ? RotorArray(u * Vbus) : u;
+      I_i = inductive ? RotorArray(active_.select(s.i_q(), 0.0)) : pmsm_c_.current_A(V_i, w_i);
       if (bat) {
+        const double P = pmsm_c_.power_W(I_i, w_i).sum();
         battery_V = batteryTerminal_V(v_.battery, s.charge_C(), P);
         battery_A = P / battery_V;
         Vbus = battery_V;
       }
     }
-    for (int i = 0; i < n; ++i) {
-      w_dot[i] = (pmsmTorque_N_m(mp, I_i[i]) - Q_i[i]) * inv_rotor_inertia_;
-      di_dt[i] = inductive ? pmsmCurrentRate_A_s(mp, V_i[i], w_i[i], I_i[i]) : 0.0;
-    }
-  } else {
-    for (int i = 0; i < n; ++i) {
-      w_dot[i] = instant_ ? 0.0 : firstOrderSpeedRate(w_i[i], w_cmd[i], mp.tau_up_s, mp.tau_down_s);
-      V_i[i] = I_i[i] = di_dt[i] = 0.0;
-    }
+    w_dot = (pmsm_c_.tau_per_A * I_i - Q_i) * inv_rotor_inertia_;
+    if (inductive) di_dt = pmsm_c_.currentRate_A_s(V_i, w_i, I_i);
+  } else if (!instant_) {
+    // First-order lag (seed 001 §3.5) with the inverse time constants resolved in init().
+    w_dot = (w_cmd - w_i) * (w_cmd >= w_i).select(inv_tau_up_, RotorArray::Constant(inv_tau_down_));
   }
-  double accel_tz = 0.0;  // -J_r w_dot n = spin J_r w_dot z_B
-  if (e.on(Effect::RotorAccel))
-    for (int i = 0; i < n; ++i) accel_tz += v_.rotors[static_cast<std::size_t>(i)].spin * J_r * w_dot[i];
+  // -J_r w_dot n = spin J_r w_dot z_B
+  const double accel_tz = e.on(Effect::RotorAccel) ? J_r * (spin_i_ * w_dot).sum() : 0.0;
 
   // --- Stage 3: body contributions ---
   const Eigen::Vector3d F_gravity_B = v_.mass_kg * kGravity_m_s2 * R_WB.row(2).transpose();  // R_WB^T (0,0,g)
@@ -238,10 +264,8 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
   }
   sd->q_WB() = quatDerivative(q_WB, omega_B);
   sd->omega_B() = J_inv_ * (tau_B - omega_B.cross(J_eff_ * omega_B));
-  for (int i = 0; i < kMaxRotors; ++i) {
-    sd->x[13 + i] = i < n ? w_dot[i] : 0.0;
-    sd->x[13 + kMaxRotors + i] = i < n ? di_dt[i] : 0.0;
-  }
+  sd->w() = active_.select(w_dot, 0.0);
+  sd->i_q() = active_.select(di_dt, 0.0);
   sd->charge_C() = battery_A;
 
   if (terms) {
@@ -262,18 +286,11 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
     put(Term::RotorDrag, rotor_drag.F_B_N, rotor_drag.tau_B_N_m);
     put(Term::BladeFlapping, zero, tau_flap);
     put(Term::GimbalFriction, zero, tau_friction);
-    terms->thrust_N.setZero();
-    terms->torque_N_m.setZero();
-    terms->w_cmd_rad_s.setZero();
-    terms->voltage_V.setZero();
-    terms->current_A.setZero();
-    for (int i = 0; i < n; ++i) {
-      terms->thrust_N[i] = T_i[i];
-      terms->torque_N_m[i] = Q_i[i];
-      terms->w_cmd_rad_s[i] = w_cmd[i];
-      terms->voltage_V[i] = V_i[i];
-      terms->current_A[i] = I_i[i];
-    }
+    terms->thrust_N = active_.select(T_i, 0.0);
+    terms->torque_N_m = active_.select(Q_i, 0.0);
+    terms->w_cmd_rad_s = active_.select(w_cmd, 0.0);
+    terms->voltage_V = active_.select(V_i, 0.0);
+    terms->current_A = active_.select(I_i, 0.0);
     terms->battery_V = battery_V;
     terms->battery_A = battery_A;
     terms->specific_force_B = (F_B - F_gravity_B) * inv_mass_;

@@ -20,19 +20,30 @@ double throttleToSpeed(const MotorParams& m, double thr) {
 
 double pmsmBackEmf_V(const MotorParams& m, double w) { return m.pole_pairs * w * m.flux_linkage_Wb; }
 
-double pmsmCurrent_A(const MotorParams& m, double V, double w) {
-  return (V / kSqrt3 - pmsmBackEmf_V(m, w)) / m.resistance_ohm;
+PmsmCoefficients PmsmCoefficients::of(const MotorParams& m) {
+  PmsmCoefficients c;
+  const double ke = m.pole_pairs * m.flux_linkage_Wb;  // back-EMF constant, eq. 1.3 [V s/rad]
+  c.i_per_V = 1.0 / (kSqrt3 * m.resistance_ohm);
+  c.i_per_w = ke / m.resistance_ohm;
+  if (m.inductance_H > 0.0) {
+    c.rate_per_V = 1.0 / (kSqrt3 * m.inductance_H);
+    c.rate_per_w = ke / m.inductance_H;
+    c.rate_per_A = m.resistance_ohm / m.inductance_H;
+  }
+  c.tau_per_A = 1.5 * ke;
+  c.copper_W_per_A2 = 1.5 * m.resistance_ohm;
+  return c;
 }
+
+double pmsmCurrent_A(const MotorParams& m, double V, double w) { return PmsmCoefficients::of(m).current_A(V, w); }
 
 double pmsmCurrentRate_A_s(const MotorParams& m, double V, double w, double i) {
-  return (V / kSqrt3 - m.resistance_ohm * i - pmsmBackEmf_V(m, w)) / m.inductance_H;
+  return PmsmCoefficients::of(m).currentRate_A_s(V, w, i);
 }
 
-double pmsmTorque_N_m(const MotorParams& m, double i) { return 1.5 * m.pole_pairs * m.flux_linkage_Wb * i; }
+double pmsmTorque_N_m(const MotorParams& m, double i) { return PmsmCoefficients::of(m).torque_N_m(i); }
 
-double pmsmPower_W(const MotorParams& m, double i, double w) {
-  return pmsmTorque_N_m(m, i) * w + 1.5 * m.resistance_ohm * i * i;
-}
+double pmsmPower_W(const MotorParams& m, double i, double w) { return PmsmCoefficients::of(m).power_W(i, w); }
 
 double pmsmVoltageForTorque_V(const MotorParams& m, double w, double Q) {
   const double i = Q / (1.5 * m.pole_pairs * m.flux_linkage_Wb);

@@ -5,6 +5,7 @@
 #include <array>
 
 #include "rotorbench/effects.hpp"
+#include "rotorbench/motor.hpp"
 #include "rotorbench/vehicle.hpp"
 
 namespace rb {
@@ -97,6 +98,8 @@ class Model {
 
   /// Rotor speed [rad/s] commanded by an input value (speed, thrust, throttle models).
   double commandedSpeed(double u) const;
+  /// commandedSpeed of every rotor slot at once (0 past n_rotors, and for PMSM inputs).
+  RotorArray commandedSpeeds(const RotorArray& u) const;
   /// Input value that holds rotor i at speed w in steady state under axial velocity V_c
   /// (inverse of the motor model; battery_V is used for duty inputs).
   double inputForSpeed(double w_rad_s, double V_c_m_s, double battery_V) const;
@@ -118,6 +121,16 @@ class Model {
   double inv_mass_ = 0.0;
   double inv_rotor_inertia_ = 0.0;
   bool gimbal_ = false, ground_effect_ = false, pmsm_ = false, instant_ = false, any_rotor_effect_ = false;
+  bool climb_inflow_ = false, rotor_drag_ = false;
+  // Per-rotor constants in rotor order and the motor's coefficients, so that the step reads them
+  // straight and divides nothing: kT times the rotor's thrust_scale [N/(rad/s)^2], hub x and y
+  // in body FRD [m], spin (+1 ccw, -1 cw).
+  RotorArray kT_i_ = RotorArray::Zero(), x_i_ = RotorArray::Zero(), y_i_ = RotorArray::Zero(),
+             spin_i_ = RotorArray::Zero();
+  Eigen::Array<bool, kMaxRotors, 1> active_ = Eigen::Array<bool, kMaxRotors, 1>::Constant(false);  ///< slot < n_rotors
+  double inv_kT_ = 0.0;  ///< 1/kT for thrust inputs
+  PmsmCoefficients pmsm_c_;
+  double inv_tau_up_ = 0.0, inv_tau_down_ = 0.0;  ///< first-order lag 1/tau [1/s]
 };
 
 }  // namespace rb

@@ -24,6 +24,41 @@ double pmsmPower_W(const MotorParams& m, double i_q_A, double w_rad_s);
 /// Steady-state voltage that holds speed w against a load torque Q (inverse of eqs. 1.3, 1.5).
 double pmsmVoltageForTorque_V(const MotorParams& m, double w_rad_s, double load_torque_N_m);
 
+/// Thesis eqs. 1.2-1.5 as linear coefficients, resolved once per vehicle so that a model step
+/// does no division (a divide costs as much as the rest of a rotor's arithmetic):
+///   I_q = i_per_V V - i_per_w w                      (eq. 1.3, algebraic current) [A]
+///   dI_q/dt = rate_per_V V - rate_per_w w - rate_per_A I_q   (with inductance L) [A/s]
+///   tau = tau_per_A I_q                              (eq. 1.2) [N m]
+///   P = tau w + copper_W_per_A2 I_q^2                (electrical input power) [W]
+/// The pmsm* functions above are these same expressions.
+struct PmsmCoefficients {
+  double i_per_V = 0.0;          ///< 1 / (sqrt3 R) [A/V]
+  double i_per_w = 0.0;          ///< p lambda / R [A/(rad/s)]
+  double rate_per_V = 0.0;       ///< 1 / (sqrt3 L) [A/(V s)]; 0 without inductance
+  double rate_per_w = 0.0;       ///< p lambda / L [A/rad]
+  double rate_per_A = 0.0;       ///< R / L [1/s]
+  double tau_per_A = 0.0;        ///< 1.5 p lambda [N m/A]
+  double copper_W_per_A2 = 0.0;  ///< 1.5 R [ohm]
+
+  static PmsmCoefficients of(const MotorParams& m);
+  double current_A(double V, double w_rad_s) const { return i_per_V * V - i_per_w * w_rad_s; }
+  double currentRate_A_s(double V, double w_rad_s, double i_q_A) const {
+    return rate_per_V * V - rate_per_w * w_rad_s - rate_per_A * i_q_A;
+  }
+  double torque_N_m(double i_q_A) const { return tau_per_A * i_q_A; }
+  double power_W(double i_q_A, double w_rad_s) const {
+    return tau_per_A * i_q_A * w_rad_s + copper_W_per_A2 * i_q_A * i_q_A;
+  }
+  // The same, for every rotor slot at once.
+  RotorArray current_A(const RotorArray& V, const RotorArray& w_rad_s) const { return i_per_V * V - i_per_w * w_rad_s; }
+  RotorArray currentRate_A_s(const RotorArray& V, const RotorArray& w_rad_s, const RotorArray& i_q_A) const {
+    return rate_per_V * V - rate_per_w * w_rad_s - rate_per_A * i_q_A;
+  }
+  RotorArray power_W(const RotorArray& i_q_A, const RotorArray& w_rad_s) const {
+    return tau_per_A * i_q_A * w_rad_s + copper_W_per_A2 * i_q_A * i_q_A;
+  }
+};
+
 /// Battery open-circuit voltage, linear in state of charge between empty and full [V].
 double batteryOpenCircuit_V(const BatteryParams& b, double charge_used_C);
 /// Terminal voltage supplying power P through the internal resistance:
