@@ -46,7 +46,7 @@ endif()
 
 # GUI tests: need rotorbench_ui; the screenshot and scripted tests run under xvfb-run.
 if(TARGET rotorbench_ui)
-  foreach(t test_plot test_view3d)
+  foreach(t test_plot test_view3d test_platform)
     if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${t}.cpp)
       add_executable(${t} ${t}.cpp)
       target_link_libraries(${t} PRIVATE rotorbench_ui GTest::gtest GTest::gtest_main)

@@ -259,3 +259,15 @@ int main(int argc, char** argv) {
   ::testing::InitGoogleTest(&argc, argv);
   return RUN_ALL_TESTS();
 }
+
+TEST_F(GuiScripted, PanelBackgroundsAreLeftToTheClearOnlyWhilePanelsTile) {
+  // The default layout tiles the window: no panel draws a background under another's.
+  for (int f = 0; f < 3; ++f) ASSERT_TRUE(app.frame());
+  EXPECT_TRUE(app.panelsTile());
+  // Drag the 3D view over the plots: both must draw their own opaque backgrounds again.
+  ImGui::SetWindowPos("3D view", ImVec2(500.0f, 100.0f));
+  ASSERT_TRUE(app.frame());
+  EXPECT_FALSE(app.panelsTile());
+  ASSERT_TRUE(app.frame());
+  EXPECT_EQ(ImGui::GetStyle().Colors[ImGuiCol_WindowBg].w, 1.0f);
+}

@@ -16,5 +16,17 @@ endforeach()
 add_library(rotorbench_ui STATIC ${ROTORBENCH_UI_SOURCES})
 target_include_directories(rotorbench_ui PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rotorbench_ui PUBLIC rotorbench_core PkgConfig::IMGUI PkgConfig::STB glfw OpenGL::GL ${CMAKE_DL_LIBS})
+# The system font used when assets/fonts/ui.ttf is absent (assets/fonts/README.md): DejaVu Sans
+# from Debian's fonts-dejavu-core, found here rather than spelled out in the code.
+find_file(ROTORBENCH_UI_FONT NAMES DejaVuSans.ttf
+          PATHS /usr/share/fonts/truetype/dejavu /usr/share/fonts/TTF /usr/share/fonts/dejavu NO_DEFAULT_PATH
+          DOC "TrueType font of the workbench when assets/fonts/ui.ttf is absent")
+if(NOT ROTORBENCH_UI_FONT)
+  message(STATUS "DejaVuSans.ttf not found (apt-get install fonts-dejavu-core): the workbench uses Dear ImGui's built-in font")
+  set(ROTORBENCH_UI_FONT_PATH "")
+else()
+  set(ROTORBENCH_UI_FONT_PATH "${ROTORBENCH_UI_FONT}")
+endif()
 target_compile_definitions(rotorbench_ui PRIVATE ROTORBENCH_ASSETS="${PROJECT_SOURCE_DIR}/assets"
+  ROTORBENCH_UI_FONT="${ROTORBENCH_UI_FONT_PATH}"
   ROTORBENCH_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")

@@ -4,6 +4,7 @@
 
 #include <GLFW/glfw3.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -22,6 +23,27 @@ std::string defaultSettingsDir() {
 }
 }  // namespace
 
+namespace {
+// True when the five main panels and the status bar do not overlap (the default layout, or any tiling the user
+// made): then each pixel belongs to at most one of them and the clear can be their background.
+// Identify and Diagnosis float over the plots and keep their own opaque background.
+bool panelsTileIn(const UiState& ui) {
+  static const char* const kTiled[] = {"Vehicle", "Inputs", "Plots", "3D view", "Maneuvers", "status"};
+  std::vector<const UiState::Rect*> r;
+  for (const UiState::Rect& x : ui.rects)
+    for (const char* name : kTiled)
+      if (x.name == name) r.push_back(&x);
+  for (std::size_t i = 0; i < r.size(); ++i)
+    for (std::size_t j = i + 1; j < r.size(); ++j) {
+      // Overlap of more than a pixel (shared borders are fine).
+      const float w = std::min(r[i]->max.x, r[j]->max.x) - std::max(r[i]->min.x, r[j]->min.x);
+      const float h = std::min(r[i]->max.y, r[j]->max.y) - std::max(r[i]->min.y, r[j]->min.y);
+      if (w > 1.0f && h > 1.0f) return false;
+    }
+  return true;
+}
+}  // namespace
+
 std::string App::init(const AppOptions& o) {
   o_ = o;
   settings_dir_ = o.settings_dir.empty() ? defaultSettingsDir() : o.settings_dir;
@@ -31,11 +53,14 @@ std::string App::init(const AppOptions& o) {
   po.visible = !o.hidden;
   po.vsync = o.frame_dt_s <= 0.0;  // fixed-step (scripted, timed) runs must not wait for the display
   po.ini_path = o.persist ? settings_dir_ + "/imgui.ini" : "";
-  po.font_path = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
+  const char* assets_env = std::getenv("ROTORBENCH_ASSETS");
+  const std::string assets = assets_env && *assets_env ? assets_env : ROTORBENCH_ASSETS;
+  // assets/fonts/ui.ttf, when the user puts one there; else the system font CMake found.
+  const std::string asset_font = assets + "/fonts/ui.ttf";
+  po.font_path = std::filesystem::exists(asset_font) ? asset_font : std::string(ROTORBENCH_UI_FONT);
   std::string err = platform_.init(po);
   if (!err.empty()) return err;
-  const char* assets = std::getenv("ROTORBENCH_ASSETS");
-  const std::string lines_err = glLinesInit(assets ? assets : ROTORBENCH_ASSETS);
+  const std::string lines_err = glLinesInit(assets);
   if (!lines_err.empty()) std::fprintf(stderr, "warning: %s (plots drawn without the GL line path)\n", lines_err.c_str());
   wb_.rescanPresets();
   std::string vehicle = o.vehicle;
@@ -123,6 +148,7 @@ bool App::frame() {
   platform_.beginFrame();
   glLinesNewFrame();
   wb_.advance(wall_dt);
+  platform_.setPanelBackgrounds(!panels_tile_);
   ui_.rects.clear();
   const ImVec2 display = ImGui::GetIO().DisplaySize;
   placeNext("Vehicle", display);
@@ -144,6 +170,7 @@ bool App::frame() {
     drawDiagnosisPanel(wb_, ui_);
   }
   drawStatusBar(wb_, ui_, last_frame_ms_);
+  panels_tile_ = panelsTileIn(ui_);
   platform_.render();
   ++frames_;
   const bool last = o_.frames > 0 && frames_ >= o_.frames;

@@ -44,6 +44,8 @@ class App {
   Workbench& bench() { return wb_; }
   UiState& ui() { return ui_; }
   long framesDone() const { return frames_; }
+  /// Whether the last frame's main panels tiled the window (their backgrounds left to the clear).
+  bool panelsTile() const { return panels_tile_; }
   const std::vector<double>& frameTimesMs() const { return frame_ms_; }
   std::string writeLayout(const std::string& path) const;
   /// Open the Identify panel on a tool ("thrust" or "thrust=FILE") and run it; "" or the error.
@@ -61,6 +63,7 @@ class App {
   long frames_ = 0;
   double last_t_ = -1.0;
   double last_frame_ms_ = 0.0;
+  bool panels_tile_ = false;  ///< last frame's panels did not overlap: the clear is their background
   std::vector<double> frame_ms_;
 };
 

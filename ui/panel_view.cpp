@@ -43,6 +43,8 @@ void drawStatusBar(Workbench& wb, UiState& ui, double frame_ms) {
   ImGui::Begin("##status", nullptr,
                ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoSavedSettings |
                    ImGuiWindowFlags_NoFocusOnAppearing | ImGuiWindowFlags_NoNav);
+  ui.addRect("status", ImGui::GetWindowPos(),
+             ImVec2(ImGui::GetWindowPos().x + ImGui::GetWindowSize().x, ImGui::GetWindowPos().y + ImGui::GetWindowSize().y));
   const rb::Simulation& s = wb.sim();
   if (ImGui::SmallButton(ui.show_identify ? "Identify [x]" : "Identify")) ui.show_identify = !ui.show_identify;
   ImGui::SameLine();

@@ -7,6 +7,11 @@ struct GLFWwindow;
 
 namespace rbui {
 
+/// "" if path holds a TrueType font that stb_truetype (Dear ImGui's rasteriser) can open, else a
+/// short reason. Checks the table directory against the file size first: stb_truetype does no
+/// range checking and Dear ImGui asserts on a font it cannot open.
+std::string checkTrueTypeFont(const std::string& path);
+
 struct PlatformOptions {
   int width = 1600;
   int height = 1000;
@@ -27,6 +32,10 @@ class Platform {
   void beginFrame();
   /// Render ImGui into the back buffer; swap unless a screenshot of this frame is wanted first.
   void render();
+  /// Whether panels draw their own background. Under a software rasteriser (Mesa llvmpipe) the
+  /// blended full-window fills are a quarter of the frame; when the panels tile the window the
+  /// framebuffer clear already paints that colour, so the fills can be left out (App decides).
+  void setPanelBackgrounds(bool drawn);
   void swap();
   /// Write the back buffer (the frame just rendered) as PNG. Returns "" or the reason.
   std::string screenshot(const std::string& png_path) const;
