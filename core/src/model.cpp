@@ -56,9 +56,11 @@ std::string Model::init(const Vehicle& vehicle) {
   y_i_.setZero();
   spin_i_.setZero();
   active_.setConstant(false);
+  mask_.setZero();
   inv_kT_ = 1.0 / v_.prop.kT_N_s2;
   for (int i = 0; i < v_.n_rotors; ++i) {
     active_[i] = true;
+    mask_[i] = 1.0;
     const RotorGeometry& rg = v_.rotors[static_cast<std::size_t>(i)];
     kT_i_[i] = v_.prop.kT_N_s2 * rg.thrust_scale;
     x_i_[i] = rg.r_B_m[0];
@@ -98,7 +100,7 @@ RotorArray Model::commandedSpeeds(const RotorArray& u) const {
     case InputKind::Throttle: w = v_.motor.throttle_gain_rad_s * u + v_.motor.throttle_offset_rad_s; break;
     default: break;
   }
-  return active_.select(w, 0.0);
+  return w * mask_;
 }
 
 void Model::rotorThrustTorque(double w, double Vc, double* T, double* Q) const {
@@ -161,7 +163,7 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
   // slots past n_rotors are zero and their outputs are masked, so they contribute nothing.
   const RotorArray u = active_.select(in.u, 0.0);
   const RotorArray w_cmd = pmsm_ ? RotorArray(RotorArray::Zero()) : commandedSpeeds(u);
-  const RotorArray w_i = instant_ ? w_cmd : RotorArray(s.w());
+  const RotorArray w_i = instant_ ? w_cmd : RotorArray(s.w().array() * mask_);
   const RotorArray w_abs_w = w_i * w_i.abs();  // signed w^2: a reversed rotor pushes the other way
   const RotorArray T0_i = kT_i_ * w_abs_w;     // static thrust kT w^2 (000 eq. 1.6)
   RotorArray T_i = T0_i;
@@ -215,7 +217,7 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
     const int passes = duty ? 3 : 1;
     for (int pass = 0; pass < passes; ++pass) {
       V_i = duty ? RotorArray(u * Vbus) : u;
-      I_i = inductive ? RotorArray(active_.select(s.i_q(), 0.0)) : pmsm_c_.current_A(V_i, w_i);
+      I_i = inductive ? RotorArray(s.i_q().array() * mask_) : pmsm_c_.current_A(V_i, w_i);
       if (bat) {
         const double P = pmsm_c_.power_W(I_i, w_i).sum();
         battery_V = batteryTerminal_V(v_.battery, s.charge_C(), P);
@@ -233,7 +235,6 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
   const double accel_tz = e.on(Effect::RotorAccel) ? J_r * (spin_i_ * w_dot).sum() : 0.0;
 
   // --- Stage 3: body contributions ---
-  const Eigen::Vector3d F_gravity_B = v_.mass_kg * kGravity_m_s2 * R_WB.row(2).transpose();  // R_WB^T (0,0,g)
   // -omega x (0, 0, h_z) = (-omega_y h_z, omega_x h_z, 0)
   const Eigen::Vector3d tau_gyro = e.on(Effect::Gyroscopic) ? Eigen::Vector3d(-omega_B[1] * h_z, omega_B[0] * h_z, 0.0)
                                                              : Eigen::Vector3d::Zero();
@@ -244,7 +245,8 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
   const Eigen::Vector3d tau_friction =
       gimbal_ ? gimbalFrictionTorque_B(omega_B, e.gimbal_viscous_N_m_s, e.gimbal_coulomb_N_m) : Eigen::Vector3d::Zero();
 
-  Eigen::Vector3d F_B = F_gravity_B + F_drag;
+  // Every body force but gravity, which enters Newton's law in the world frame below.
+  Eigen::Vector3d F_B = F_drag;
   F_B[2] += thrust_Fz;
   Eigen::Vector3d tau_B = tau_gyro + tau_damping + tau_friction + tau_flap;
   tau_B[0] += thrust_tx;
@@ -261,11 +263,14 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
   } else {
     sd->p_W() = s.v_W();
     sd->v_W() = R_WB * F_B * inv_mass_;
+    sd->v_W()[2] += kGravity_m_s2;  // NED: gravity along +z_W
   }
   sd->q_WB() = quatDerivative(q_WB, omega_B);
   sd->omega_B() = J_inv_ * (tau_B - omega_B.cross(J_eff_ * omega_B));
-  sd->w() = active_.select(w_dot, 0.0);
-  sd->i_q() = active_.select(di_dt, 0.0);
+  // Slots past n_rotors are exactly zero: their inputs and speeds were masked and their
+  // constants are zero (tested: Model.AllRotorSlotsAtOnceEqualThePerRotorDefinitions).
+  sd->w() = w_dot.matrix();
+  sd->i_q() = di_dt.matrix();
   sd->charge_C() = battery_A;
 
   if (terms) {
@@ -274,6 +279,7 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
       terms->wrench[static_cast<std::size_t>(t)].tau_B_N_m = tau;
     };
     const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
+    const Eigen::Vector3d F_gravity_B = v_.mass_kg * kGravity_m_s2 * R_WB.row(2).transpose();  // R_WB^T (0,0,g)
     put(Term::Gravity, F_gravity_B, zero);
     put(Term::Thrust, Eigen::Vector3d(0, 0, thrust_Fz), Eigen::Vector3d(thrust_tx, thrust_ty, 0));
     put(Term::RotorTorque, zero, Eigen::Vector3d(0, 0, drag_tz));
@@ -286,15 +292,15 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
     put(Term::RotorDrag, rotor_drag.F_B_N, rotor_drag.tau_B_N_m);
     put(Term::BladeFlapping, zero, tau_flap);
     put(Term::GimbalFriction, zero, tau_friction);
-    terms->thrust_N = active_.select(T_i, 0.0);
-    terms->torque_N_m = active_.select(Q_i, 0.0);
-    terms->w_cmd_rad_s = active_.select(w_cmd, 0.0);
-    terms->voltage_V = active_.select(V_i, 0.0);
-    terms->current_A = active_.select(I_i, 0.0);
+    terms->thrust_N = T_i;
+    terms->torque_N_m = Q_i;
+    terms->w_cmd_rad_s = w_cmd;
+    terms->voltage_V = V_i;
+    terms->current_A = I_i;
     terms->battery_V = battery_V;
     terms->battery_A = battery_A;
-    terms->specific_force_B = (F_B - F_gravity_B) * inv_mass_;
-    terms->total.F_B_N = F_B;
+    terms->specific_force_B = F_B * inv_mass_;
+    terms->total.F_B_N = F_B + F_gravity_B;
     terms->total.tau_B_N_m = tau_B;
   }
 }

@@ -128,6 +128,7 @@ class Model {
   RotorArray kT_i_ = RotorArray::Zero(), x_i_ = RotorArray::Zero(), y_i_ = RotorArray::Zero(),
              spin_i_ = RotorArray::Zero();
   Eigen::Array<bool, kMaxRotors, 1> active_ = Eigen::Array<bool, kMaxRotors, 1>::Constant(false);  ///< slot < n_rotors
+  RotorArray mask_ = RotorArray::Zero();  ///< 1 for slot < n_rotors, else 0 (multiplies finite values)
   double inv_kT_ = 0.0;  ///< 1/kT for thrust inputs
   PmsmCoefficients pmsm_c_;
   double inv_tau_up_ = 0.0, inv_tau_down_ = 0.0;  ///< first-order lag 1/tau [1/s]
