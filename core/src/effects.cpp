@@ -136,7 +136,7 @@ void AxialRotorModel::thrustTorque(double w, double Vc, double* T_out, double* Q
 }
 
 double groundEffectRatio(double h, double R) {
-  const double hh = std::fmax(h, 0.5 * R);
+  const double hh = h > 0.5 * R ? h : 0.5 * R;  // as fmax (NaN -> R/2) without the libm call
   const double s = R / (4.0 * hh);
   return 1.0 / (1.0 - s * s);
 }

@@ -168,12 +168,19 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
   const RotorArray T0_i = kT_i_ * w_abs_w;     // static thrust kT w^2 (000 eq. 1.6)
   RotorArray T_i = T0_i;
   RotorArray Q_i = kQ * w_abs_w;               // static drag torque kQ w^2
-  const double thrust_Fz = -T0_i.sum();        // static thrust and its moments
-  const double thrust_tx = -(y_i_ * T0_i).sum();
-  const double thrust_ty = (x_i_ * T0_i).sum();
+  // Force and moment of per-rotor thrusts T along -z_B at the hubs: sum of thrustWrench(r_i, T_i).
+  const auto thrustSum = [this](const RotorArray& T) {
+    Wrench w;
+    w.F_B_N = Eigen::Vector3d(0.0, 0.0, -T.sum());
+    w.tau_B_N_m = Eigen::Vector3d(-(y_i_ * T).sum(), (x_i_ * T).sum(), 0.0);
+    return w;
+  };
+  const Wrench thrust = thrustSum(T0_i);  // static thrust and its moments
+  const double thrust_Fz = thrust.F_B_N[2], thrust_tx = thrust.tau_B_N_m[0], thrust_ty = thrust.tau_B_N_m[1];
   Wrench inflow, ground, rotor_drag;
   Eigen::Vector3d tau_flap = Eigen::Vector3d::Zero();
   if (any_rotor_effect_) {
+    RotorArray dT_inflow = RotorArray::Zero(), dT_ground = RotorArray::Zero();
     for (int i = 0; i < n; ++i) {
       const RotorGeometry& rg = v_.rotors[static_cast<std::size_t>(i)];
       const Eigen::Vector3d v_hub_B = v_B + omega_B.cross(rg.r_B_m);
@@ -183,13 +190,13 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
         // Axial velocity of the disc: climbing (moving along -z_B) is positive.
         aero_.thrustTorque(w, -v_hub_B[2], &T, &Q);
         T *= rg.thrust_scale;
-        inflow += thrustWrench(rg.r_B_m, T - T0_i[i]);
+        dT_inflow[i] = T - T0_i[i];
       }
       if (ground_effect_) {
-        const double h = -(s.p_W() + R_WB * rg.r_B_m)[2];  // rotor height above ground z_W = 0
-        const double dT = T * (groundEffectRatio(h, rotor_radius_m_) - 1.0);
-        ground += thrustWrench(rg.r_B_m, dT);
-        T += dT;
+        // Rotor height above the ground z_W = 0: the z_W row of p_W + R_WB r_B.
+        const double h = -(s.p_W()[2] + R_WB.row(2).dot(rg.r_B_m));
+        dT_ground[i] = T * (groundEffectRatio(h, rotor_radius_m_) - 1.0);
+        T += dT_ground[i];
       }
       if (rotor_drag_) {
         rotor_drag += rotorDragWrench(rg.r_B_m, w, v_hub_B, e.rotor_drag_k_N_s2);
@@ -198,6 +205,8 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
       T_i[i] = T;
       Q_i[i] = Q;
     }
+    if (climb_inflow_) inflow = thrustSum(dT_inflow);
+    if (ground_effect_) ground = thrustSum(dT_ground);
   }
   // Spin axis n = -spin z_B: drag torque on the body -Q n = spin Q z_B; momentum J_r w n.
   const double drag_tz = (spin_i_ * Q_i).sum();
