@@ -54,7 +54,9 @@ Quat4 euler321ToQuat(const Eigen::Vector3d& e) {
 }
 
 Quat4 quatDerivative(const Quat4& q, const Eigen::Vector3d& w) {
-  return 0.5 * quatMultiply(q, Quat4(0.0, w[0], w[1], w[2]));
+  // 0.5 q (x) (0, w), expanded (quatMultiply with a zero scalar part): on the model's hot path.
+  return Quat4(-0.5 * (q[1] * w[0] + q[2] * w[1] + q[3] * w[2]), 0.5 * (q[0] * w[0] + q[2] * w[2] - q[3] * w[1]),
+               0.5 * (q[0] * w[1] - q[1] * w[2] + q[3] * w[0]), 0.5 * (q[0] * w[2] + q[1] * w[1] - q[2] * w[0]));
 }
 
 Eigen::Matrix3d skew(const Eigen::Vector3d& a) {

@@ -244,26 +244,30 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
   const double accel_tz = e.on(Effect::RotorAccel) ? J_r * (spin_i_ * w_dot).sum() : 0.0;
 
   // --- Stage 3: body contributions ---
-  // -omega x (0, 0, h_z) = (-omega_y h_z, omega_x h_z, 0)
-  const Eigen::Vector3d tau_gyro = e.on(Effect::Gyroscopic) ? Eigen::Vector3d(-omega_B[1] * h_z, omega_B[0] * h_z, 0.0)
-                                                             : Eigen::Vector3d::Zero();
-  const Eigen::Vector3d tau_damping =
-      e.on(Effect::RateDamping) ? rateDampingTorque_B(omega_B, e.rate_damping_N_m_s) : Eigen::Vector3d::Zero();
-  const Eigen::Vector3d F_drag =
-      e.on(Effect::BodyDrag) ? bodyDragForce_B(v_B, e.body_cda_m2, v_.air_density_kg_m3) : Eigen::Vector3d::Zero();
-  const Eigen::Vector3d tau_friction =
-      gimbal_ ? gimbalFrictionTorque_B(omega_B, e.gimbal_viscous_N_m_s, e.gimbal_coulomb_N_m) : Eigen::Vector3d::Zero();
-
+  // The always-on terms as scalars (directions fixed in the body); the switchable ones are added
+  // only when on. -omega x (0, 0, h_z) = (-omega_y h_z, omega_x h_z, 0) is the gyroscopic torque.
+  const bool gyro = e.on(Effect::Gyroscopic);
+  const double gyro_tx = gyro ? -omega_B[1] * h_z : 0.0, gyro_ty = gyro ? omega_B[0] * h_z : 0.0;
   // Every body force but gravity, which enters Newton's law in the world frame below.
-  Eigen::Vector3d F_B = F_drag;
-  F_B[2] += thrust_Fz;
-  Eigen::Vector3d tau_B = tau_gyro + tau_damping + tau_friction + tau_flap;
-  tau_B[0] += thrust_tx;
-  tau_B[1] += thrust_ty;
-  tau_B[2] += drag_tz + accel_tz;
+  Eigen::Vector3d F_B(0.0, 0.0, thrust_Fz);
+  Eigen::Vector3d tau_B(thrust_tx + gyro_tx, thrust_ty + gyro_ty, drag_tz + accel_tz);
+  Eigen::Vector3d tau_damping = Eigen::Vector3d::Zero(), F_drag = Eigen::Vector3d::Zero(),
+                  tau_friction = Eigen::Vector3d::Zero();
+  if (e.on(Effect::RateDamping)) {
+    tau_damping = rateDampingTorque_B(omega_B, e.rate_damping_N_m_s);
+    tau_B += tau_damping;
+  }
+  if (e.on(Effect::BodyDrag)) {
+    F_drag = bodyDragForce_B(v_B, e.body_cda_m2, v_.air_density_kg_m3);
+    F_B += F_drag;
+  }
+  if (gimbal_) {
+    tau_friction = gimbalFrictionTorque_B(omega_B, e.gimbal_viscous_N_m_s, e.gimbal_coulomb_N_m);
+    tau_B += tau_friction;
+  }
   if (any_rotor_effect_) {
     F_B += inflow.F_B_N + ground.F_B_N + rotor_drag.F_B_N;
-    tau_B += inflow.tau_B_N_m + ground.tau_B_N_m + rotor_drag.tau_B_N_m;
+    tau_B += inflow.tau_B_N_m + ground.tau_B_N_m + rotor_drag.tau_B_N_m + tau_flap;
   }
 
   // --- Stage 4: Newton-Euler ---
@@ -294,7 +298,7 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
     put(Term::RotorTorque, zero, Eigen::Vector3d(0, 0, drag_tz));
     put(Term::ClimbInflow, inflow.F_B_N, inflow.tau_B_N_m);
     put(Term::GroundEffect, ground.F_B_N, ground.tau_B_N_m);
-    put(Term::Gyroscopic, zero, tau_gyro);
+    put(Term::Gyroscopic, zero, Eigen::Vector3d(gyro_tx, gyro_ty, 0.0));
     put(Term::RotorAccel, zero, Eigen::Vector3d(0, 0, accel_tz));
     put(Term::RateDamping, zero, tau_damping);
     put(Term::BodyDrag, F_drag, zero);
