@@ -57,11 +57,12 @@ struct MinimalQuad {
   Eigen::Vector3d J, inv_J;
   double V[4];
   void operator()(const State::Vec& s, State::Vec* d) const {
-    const double qw = s[6], qx = s[7], qy = s[8], qz = s[9];
-    const double p = s[10], q = s[11], r = s[12];
-    double Fz = 0, tx = 0, ty = 0, tz = 0, hz = 0;
+    constexpr int iq = State::kQ, io = State::kOmega, iw = State::kW, iv = State::kV;  // block offsets
+    const double qw = s[iq], qx = s[iq + 1], qy = s[iq + 2], qz = s[iq + 3];
+    const double p = s[io], q = s[io + 1], r = s[io + 2];
+    double Fz = 0, tx = 0, ty = 0, tz = 0, hz = 0, w_dot_i[4];
     for (int i = 0; i < 4; ++i) {
-      const double w = s[13 + i], w2 = w * std::fabs(w);
+      const double w = s[iw + i], w2 = w * std::fabs(w);
       const double T = kT * w2, Q = kQ * w2;
       const double w_dot = (tau_per_A * (i_per_V * V[i] - i_per_w * w) - Q) * inv_J_r;
       Fz -= T;
@@ -69,21 +70,23 @@ struct MinimalQuad {
       ty += x[i] * T;
       tz += spin[i] * (Q + J_r * w_dot);
       hz -= spin[i] * J_r * w;
-      (*d)[13 + i] = w_dot;
+      w_dot_i[i] = w_dot;
     }
     // v_dot_W = g e3 + R_WB (0, 0, Fz) / m: only the third column of R_WB is needed.
-    d->segment<3>(0) = s.segment<3>(3);
-    (*d)[3] = 2 * (qx * qz + qw * qy) * Fz * inv_m;
-    (*d)[4] = 2 * (qy * qz - qw * qx) * Fz * inv_m;
-    (*d)[5] = m_g * inv_m + (1 - 2 * (qx * qx + qy * qy)) * Fz * inv_m;
-    (*d)[6] = 0.5 * (-qx * p - qy * q - qz * r);
-    (*d)[7] = 0.5 * (qw * p + qy * r - qz * q);
-    (*d)[8] = 0.5 * (qw * q - qx * r + qz * p);
-    (*d)[9] = 0.5 * (qw * r + qx * q - qy * p);
-    (*d)[10] = (tx - q * hz - (J[2] - J[1]) * q * r) * inv_J[0];
-    (*d)[11] = (ty + p * hz - (J[0] - J[2]) * r * p) * inv_J[1];
-    (*d)[12] = tz * inv_J[2] - (J[1] - J[0]) * p * q * inv_J[2];
-    d->tail<State::kDim - 17>().setZero();
+    d->segment<3>(State::kP) = s.segment<3>(iv);
+    (*d)[State::kCharge] = (*d)[7] = (*d)[15] = 0.0;
+    (*d)[iv] = 2 * (qx * qz + qw * qy) * Fz * inv_m;
+    (*d)[iv + 1] = 2 * (qy * qz - qw * qx) * Fz * inv_m;
+    (*d)[iv + 2] = m_g * inv_m + (1 - 2 * (qx * qx + qy * qy)) * Fz * inv_m;
+    (*d)[iq] = 0.5 * (-qx * p - qy * q - qz * r);
+    (*d)[iq + 1] = 0.5 * (qw * p + qy * r - qz * q);
+    (*d)[iq + 2] = 0.5 * (qw * q - qx * r + qz * p);
+    (*d)[iq + 3] = 0.5 * (qw * r + qx * q - qy * p);
+    (*d)[io] = (tx - q * hz - (J[2] - J[1]) * q * r) * inv_J[0];
+    (*d)[io + 1] = (ty + p * hz - (J[0] - J[2]) * r * p) * inv_J[1];
+    (*d)[io + 2] = tz * inv_J[2] - (J[1] - J[0]) * p * q * inv_J[2];
+    for (int i = 0; i < 4; ++i) (*d)[iw + i] = w_dot_i[i];
+    d->tail<State::kDim - State::kW - 4>().setZero();  // four unused rotor slots, the currents
   }
 };
 

@@ -102,7 +102,7 @@ State rowState(const Columns& c, std::size_t k, int n) {
   if (c.has_vel)
     for (int a = 0; a < 3; ++a) s.v_W()[a] = (*c.vel[a])[k];
   s.p_W()[2] = c.z ? (*c.z)[k] : -kDefaultHeight_m;
-  for (int i = 0; i < n; ++i) s.x[13 + i] = (*c.w[i])[k];
+  for (int i = 0; i < n; ++i) s.w()[i] = (*c.w[i])[k];
   return s;
 }
 
@@ -335,7 +335,7 @@ void EquationErrorReplay::setTimeOffset(double time_offset_s) {
     std::size_t j = 0;
     double f = 0.0;
     const bool inside = locate(t_, t_[k] - time_offset_s, &j, &f);
-    for (int i = 0; i < n_; ++i) x_[k].x[13 + i] = inside ? lerp(w_log_[i], j, f) : kNaN;
+    for (int i = 0; i < n_; ++i) x_[k].w()[i] = inside ? lerp(w_log_[i], j, f) : kNaN;
   }
 }
 
@@ -362,7 +362,7 @@ void EquationErrorReplay::evaluate(const Model& m, Prediction* out, ReplayReport
   std::vector<double>& spin_sum = work_[6];
   for (std::size_t k = 0; k < N; ++k) {
     spin_sum[k] = 0.0;
-    for (int i = 0; i < n_; ++i) spin_sum[k] += v.rotors[static_cast<std::size_t>(i)].spin * x_[k].x[13 + i];
+    for (int i = 0; i < n_; ++i) spin_sum[k] += v.rotors[static_cast<std::size_t>(i)].spin * x_[k].w()[i];
     if (!x_[k].x.allFinite()) {
       for (int a = 0; a < 6; ++a) work_[a][k] = kNaN;
       continue;
@@ -470,7 +470,7 @@ class Shooter {
         const double bus = v_.battery.enabled ? batteryOpenCircuit_V(v_.battery, x.charge_C()) : 0.0;
         for (int i = 0; i < n_; ++i) {
           const double V = v_.motor.input == InputKind::Duty ? u.u[i] * bus : u.u[i];
-          x.x[13 + kMaxRotors + i] = pmsmCurrent_A(v_.motor, V, x.x[13 + i]);  // steady current
+          x.i_q()[i] = pmsmCurrent_A(v_.motor, V, x.w()[i]);  // steady current
         }
       }
     }
@@ -543,8 +543,8 @@ class Shooter {
     const double fr = (t - o_.time_offset_s - t_[j]) / span;
     for (int i = 0; i < n_; ++i) {
       const double w0 = (*c_.w[i])[j], w1 = (*c_.w[i])[j + 1];
-      x->x[13 + i] = w0 + fr * (w1 - w0);
-      u->u[i] = x->x[13 + i] + kSpeedTau_s * (w1 - w0) / span;
+      x->w()[i] = w0 + fr * (w1 - w0);
+      u->u[i] = x->w()[i] + kSpeedTau_s * (w1 - w0) / span;
     }
   }
 

@@ -271,8 +271,10 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
   }
 
   // --- Stage 4: Newton-Euler ---
+  sd->x[7] = sd->x[15] = 0.0;  // unused slots of the layout
   if (gimbal_) {
-    sd->x.head<6>().setZero();
+    sd->p_W().setZero();
+    sd->v_W().setZero();
   } else {
     sd->p_W() = s.v_W();
     sd->v_W() = R_WB * F_B * inv_mass_;

@@ -10,30 +10,35 @@
 
 namespace rb {
 
-/// Flat fixed-size state vector; named views below. Layout:
-///  [0,3) p_W [m] NED   [3,6) v_W [m/s] NED   [6,10) q_WB (w,x,y,z)   [10,13) omega_B [rad/s]
-///  [13,21) rotor speeds w_i [rad/s]   [21,29) PMSM q-axis currents [A] (inductance > 0 only)
-///  [29] battery charge drawn [C]
+/// Flat fixed-size state vector; named views below. Layout (indices):
+///  [0,3) p_W [m] NED   [3] battery charge drawn [C]   [4,7) v_W [m/s] NED   [7] unused (0)
+///  [8,12) q_WB (w,x,y,z)   [12,15) omega_B [rad/s]   [15] unused (0)
+///  [16,24) rotor speeds w_i [rad/s]   [24,32) PMSM q-axis currents [A] (inductance > 0 only)
+/// Every multi-element block starts on an even index, i.e. on a 16-byte boundary: the
+/// integrators write the state with 16-byte stores and the model reads its blocks with 16-byte
+/// loads, and a load that straddles two stores cannot be forwarded from them (a stall of the
+/// order of ten cycles on each).
 struct State {
-  static constexpr int kDim = 13 + 2 * kMaxRotors + 1;
+  static constexpr int kDim = 16 + 2 * kMaxRotors;
+  static constexpr int kP = 0, kCharge = 3, kV = 4, kQ = 8, kOmega = 12, kW = 16, kIq = 16 + kMaxRotors;
   using Vec = Eigen::Matrix<double, kDim, 1>;
   Vec x = Vec::Zero();
 
-  Eigen::VectorBlock<Vec, 3> p_W() { return x.segment<3>(0); }
-  Eigen::VectorBlock<Vec, 3> v_W() { return x.segment<3>(3); }
-  Eigen::VectorBlock<Vec, 4> q_WB() { return x.segment<4>(6); }
-  Eigen::VectorBlock<Vec, 3> omega_B() { return x.segment<3>(10); }
-  Eigen::VectorBlock<Vec, kMaxRotors> w() { return x.segment<kMaxRotors>(13); }
-  Eigen::VectorBlock<Vec, kMaxRotors> i_q() { return x.segment<kMaxRotors>(13 + kMaxRotors); }
-  double& charge_C() { return x[kDim - 1]; }
+  Eigen::VectorBlock<Vec, 3> p_W() { return x.segment<3>(kP); }
+  Eigen::VectorBlock<Vec, 3> v_W() { return x.segment<3>(kV); }
+  Eigen::VectorBlock<Vec, 4> q_WB() { return x.segment<4>(kQ); }
+  Eigen::VectorBlock<Vec, 3> omega_B() { return x.segment<3>(kOmega); }
+  Eigen::VectorBlock<Vec, kMaxRotors> w() { return x.segment<kMaxRotors>(kW); }
+  Eigen::VectorBlock<Vec, kMaxRotors> i_q() { return x.segment<kMaxRotors>(kIq); }
+  double& charge_C() { return x[kCharge]; }
 
-  Eigen::VectorBlock<const Vec, 3> p_W() const { return x.segment<3>(0); }
-  Eigen::VectorBlock<const Vec, 3> v_W() const { return x.segment<3>(3); }
-  Eigen::VectorBlock<const Vec, 4> q_WB() const { return x.segment<4>(6); }
-  Eigen::VectorBlock<const Vec, 3> omega_B() const { return x.segment<3>(10); }
-  Eigen::VectorBlock<const Vec, kMaxRotors> w() const { return x.segment<kMaxRotors>(13); }
-  Eigen::VectorBlock<const Vec, kMaxRotors> i_q() const { return x.segment<kMaxRotors>(13 + kMaxRotors); }
-  double charge_C() const { return x[kDim - 1]; }
+  Eigen::VectorBlock<const Vec, 3> p_W() const { return x.segment<3>(kP); }
+  Eigen::VectorBlock<const Vec, 3> v_W() const { return x.segment<3>(kV); }
+  Eigen::VectorBlock<const Vec, 4> q_WB() const { return x.segment<4>(kQ); }
+  Eigen::VectorBlock<const Vec, 3> omega_B() const { return x.segment<3>(kOmega); }
+  Eigen::VectorBlock<const Vec, kMaxRotors> w() const { return x.segment<kMaxRotors>(kW); }
+  Eigen::VectorBlock<const Vec, kMaxRotors> i_q() const { return x.segment<kMaxRotors>(kIq); }
+  double charge_C() const { return x[kCharge]; }
 
   /// Level attitude at rest at p_W with all rotors at w.
   static State atRest(const Eigen::Vector3d& p_W_m, double w_rad_s = 0.0);
