@@ -74,7 +74,7 @@ struct MinimalQuad {
     }
     // v_dot_W = g e3 + R_WB (0, 0, Fz) / m: only the third column of R_WB is needed.
     d->segment<3>(State::kP) = s.segment<3>(iv);
-    (*d)[State::kCharge] = (*d)[7] = (*d)[15] = 0.0;
+    (*d)[State::kCharge] = (*d)[State::kUnused0] = (*d)[State::kUnused1] = 0.0;
     (*d)[iv] = 2 * (qx * qz + qw * qy) * Fz * inv_m;
     (*d)[iv + 1] = 2 * (qy * qz - qw * qx) * Fz * inv_m;
     (*d)[iv + 2] = m_g * inv_m + (1 - 2 * (qx * qx + qy * qy)) * Fz * inv_m;

@@ -159,8 +159,9 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
   const double kQ = v_.prop.kQ_N_m_s2, J_r = v_.prop.rotor_inertia_kg_m2;
 
   // --- Stage 1: rotor aerodynamics from the rotor speeds ---
-  // All rotor slots at once as fixed-size arrays (SIMD, no per-rotor branches); the constants of
-  // slots past n_rotors are zero and their outputs are masked, so they contribute nothing.
+  // All rotor slots at once as fixed-size arrays (SIMD, no per-rotor branches). Slots past
+  // n_rotors have zero constants and their inputs and speeds are masked to zero, so everything
+  // computed for them is exactly zero.
   const RotorArray u = active_.select(in.u, 0.0);
   const RotorArray w_cmd = pmsm_ ? RotorArray(RotorArray::Zero()) : commandedSpeeds(u);
   const RotorArray w_i = instant_ ? w_cmd : RotorArray(s.w().array() * mask_);
@@ -271,7 +272,7 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
   }
 
   // --- Stage 4: Newton-Euler ---
-  sd->x[7] = sd->x[15] = 0.0;  // unused slots of the layout
+  sd->x[State::kUnused0] = sd->x[State::kUnused1] = 0.0;
   if (gimbal_) {
     sd->p_W().setZero();
     sd->v_W().setZero();

@@ -21,6 +21,7 @@ namespace rb {
 struct State {
   static constexpr int kDim = 16 + 2 * kMaxRotors;
   static constexpr int kP = 0, kCharge = 3, kV = 4, kQ = 8, kOmega = 12, kW = 16, kIq = 16 + kMaxRotors;
+  static constexpr int kUnused0 = 7, kUnused1 = 15;  ///< padding slots, always 0
   using Vec = Eigen::Matrix<double, kDim, 1>;
   Vec x = Vec::Zero();
 
@@ -103,7 +104,7 @@ class Model {
 
   /// Rotor speed [rad/s] commanded by an input value (speed, thrust, throttle models).
   double commandedSpeed(double u) const;
-  /// commandedSpeed of every rotor slot at once (0 past n_rotors, and for PMSM inputs).
+  /// commandedSpeed of every rotor slot at once (0 past n_rotors for finite u, and for PMSM inputs).
   RotorArray commandedSpeeds(const RotorArray& u) const;
   /// Input value that holds rotor i at speed w in steady state under axial velocity V_c
   /// (inverse of the motor model; battery_V is used for duty inputs).
