@@ -273,6 +273,125 @@ TEST(Model, HotPathTermsEqualThePureEffectFunctions) {
   EXPECT_GT(t[Term::RotorAccel].tau_B_N_m.norm(), 0.0);
 }
 
+TEST(Model, RotorEffectsOfAllSlotsAtOnceEqualThePerRotorFunctions) {
+  // The derivative computes climb inflow, ground effect, rotor drag and flapping for every rotor
+  // slot at once; each must equal the per-rotor pure functions summed. Hubs below the CoG plane
+  // and one weaker rotor, so that every geometry term counts; in a climb (closed form on all
+  // rotors) and in a descent with a fast roll, where two rotors descend (iterative branch) and
+  // two climb.
+  Vehicle v = rbtest::quadX(MotorModel::FirstOrder, InputKind::Speed);
+  for (Effect e : {Effect::ClimbInflow, Effect::GroundEffect, Effect::RotorDrag}) v.effects.set(e, true);
+  v.effects.rotor_drag_k_N_s2 = 1e-4;
+  v.effects.flap_k_N_m_s2 = 1e-6;
+  for (int i = 0; i < 4; ++i) v.rotors[static_cast<std::size_t>(i)].r_B_m[2] = -0.03 - 0.01 * i;
+  v.rotors[2].thrust_scale = 0.9;
+  Model m;
+  ASSERT_EQ(m.init(v), "");
+  const AxialRotorModel& aero = m.rotorAero();
+  struct Case {
+    Eigen::Vector3d v_W, omega_B;
+    int descending;
+  };
+  for (const Case& c : {Case{Eigen::Vector3d(3, 1, -1.5), Eigen::Vector3d(0.3, -0.2, 0.1), 0},
+                        Case{Eigen::Vector3d(1, -2, 0.4), Eigen::Vector3d(6.0, 0.5, -0.3), 2}}) {
+    State s = State::atRest(Eigen::Vector3d(0, 0, -0.25));
+    s.q_WB() = Quat4(0.995, 0.06, -0.05, 0.04).normalized();
+    s.v_W() = c.v_W;
+    s.omega_B() = c.omega_B;
+    s.w().head(4) << 950, 900, 880, 920;
+    Input u;
+    u.u.head(4) = s.w().head(4).array();
+    Terms t;
+    derivativeAt(m, s, u, &t);
+    const Eigen::Matrix3d R_WB = quatToRotation(s.q_WB());
+    const Eigen::Vector3d v_B = R_WB.transpose() * s.v_W();
+    Wrench inflow, ground, drag;
+    Eigen::Vector3d flap = Eigen::Vector3d::Zero();
+    int descending = 0;
+    for (int i = 0; i < 4; ++i) {
+      const RotorGeometry& r = v.rotors[static_cast<std::size_t>(i)];
+      const double w = s.w()[i];
+      const Eigen::Vector3d v_hub = v_B + s.omega_B().cross(r.r_B_m);
+      const double T0 = r.thrust_scale * v.prop.kT_N_s2 * w * w;
+      double T, Q;
+      aero.thrustTorque(w, -v_hub[2], &T, &Q);
+      T *= r.thrust_scale;
+      descending += v_hub[2] > 0.0;
+      inflow += thrustWrench(r.r_B_m, T - T0);
+      const double h = -(s.p_W()[2] + R_WB.row(2).dot(r.r_B_m));
+      const double dT_ground = T * (groundEffectRatio(h, 0.5 * v.prop.diameter_m) - 1.0);
+      ground += thrustWrench(r.r_B_m, dT_ground);
+      T += dT_ground;
+      drag += rotorDragWrench(r.r_B_m, w, v_hub, v.effects.rotor_drag_k_N_s2);
+      flap += flappingTorque_B(w, v_hub, v.effects.flap_k_N_m_s2);
+      EXPECT_NEAR(t.thrust_N[i], T, 1e-12 * T) << "rotor " << i + 1;
+      EXPECT_NEAR(t.torque_N_m[i], Q, 1e-12 * std::fabs(Q)) << "rotor " << i + 1;
+    }
+    ASSERT_EQ(descending, c.descending);
+    const auto near = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+      return (a - b).norm() <= 1e-12 * (1e-3 + b.norm());
+    };
+    EXPECT_TRUE(near(t[Term::ClimbInflow].F_B_N, inflow.F_B_N));
+    EXPECT_TRUE(near(t[Term::ClimbInflow].tau_B_N_m, inflow.tau_B_N_m));
+    EXPECT_TRUE(near(t[Term::GroundEffect].F_B_N, ground.F_B_N));
+    EXPECT_TRUE(near(t[Term::GroundEffect].tau_B_N_m, ground.tau_B_N_m));
+    EXPECT_TRUE(near(t[Term::RotorDrag].F_B_N, drag.F_B_N));
+    EXPECT_TRUE(near(t[Term::RotorDrag].tau_B_N_m, drag.tau_B_N_m));
+    EXPECT_TRUE(near(t[Term::BladeFlapping].tau_B_N_m, flap));
+    for (Term term : {Term::ClimbInflow, Term::GroundEffect, Term::RotorDrag, Term::BladeFlapping})
+      EXPECT_GT(t[term].tau_B_N_m.norm(), 0.0) << toString(term);
+  }
+}
+
+TEST(Model, QuadWithTwoStoppedExtraRotorsEqualsTheQuad) {
+  // Quads take the 4-wide rotor arrays, more rotors the kMaxRotors-wide ones. Two stopped rotors
+  // (no input, no speed) added to a quad change nothing, so both widths must give the same
+  // derivative, with every effect on, for a speed-driven and a voltage-driven motor.
+  for (const auto& [model, input] : {std::pair{MotorModel::FirstOrder, InputKind::Speed},
+                                     std::pair{MotorModel::Pmsm, InputKind::Voltage}}) {
+    Vehicle quad = rbtest::quadX(model, input);
+    for (int i = 0; i < kEffectCount; ++i) quad.effects.set(static_cast<Effect>(i), true);
+    quad.effects.set(Effect::Gimbal, false);
+    quad.effects.rate_damping_N_m_s = Eigen::Vector3d::Constant(0.01);
+    quad.effects.body_cda_m2 = Eigen::Vector3d::Constant(0.05);
+    quad.effects.rotor_drag_k_N_s2 = 1e-4;
+    quad.effects.flap_k_N_m_s2 = 1e-6;
+    Vehicle hexa = quad;
+    hexa.n_rotors = 6;
+    hexa.rotors[4] = {Eigen::Vector3d(0.0, 0.25, -0.02), 1};
+    hexa.rotors[5] = {Eigen::Vector3d(0.0, -0.25, -0.02), -1};
+    Model mq, mh;
+    ASSERT_EQ(mq.init(quad), "");
+    ASSERT_EQ(mh.init(hexa), "");
+    State s = State::atRest(Eigen::Vector3d(0, 0, -0.3));
+    s.q_WB() = Quat4(0.99, 0.08, -0.06, 0.05).normalized();
+    s.v_W() = Eigen::Vector3d(3, 1, 0.5);
+    s.omega_B() = Eigen::Vector3d(4.0, -0.2, 0.1);  // some hubs climb, some descend
+    Input u;
+    if (model == MotorModel::Pmsm) {
+      s.w().head(4) << 1500, 1450, 1420, 1480;
+      u.u.head(4) << 9.5, 9.0, 9.2, 9.4;
+    } else {
+      s.w().head(4) << 950, 900, 880, 920;
+      u.u.head(4) << 990, 900, 880, 920;
+    }
+    Terms tq, th;
+    const State dq = derivativeAt(mq, s, u, &tq), dh = derivativeAt(mh, s, u, &th);
+    EXPECT_LE((dq.x - dh.x).norm(), 1e-12 * dq.x.norm()) << toString(model);
+    for (int k = 0; k < kTermCount; ++k) {
+      const Term term = static_cast<Term>(k);
+      EXPECT_LE((tq[term].F_B_N - th[term].F_B_N).norm(), 1e-12 * (1.0 + tq[term].F_B_N.norm())) << toString(term);
+      EXPECT_LE((tq[term].tau_B_N_m - th[term].tau_B_N_m).norm(), 1e-12 * (1.0 + tq[term].tau_B_N_m.norm()))
+          << toString(term);
+    }
+    // Stopped rotors make no thrust; one in descending air gets the descent iteration's
+    // convergence floor (T = 2 rho A v_h^2 with v_h ~ 1e-13 m/s), not exactly 0.
+    EXPECT_NEAR(th.thrust_N[4], 0.0, 1e-20);
+    EXPECT_NEAR(th.thrust_N[5], 0.0, 1e-20);
+    EXPECT_GT(tq[Term::ClimbInflow].F_B_N.norm(), 0.0);
+  }
+}
+
 TEST(Model, AllRotorSlotsAtOnceEqualThePerRotorDefinitions) {
   // The derivative handles every rotor slot at once (fixed-size arrays, unused slots masked).
   // On every shipped vehicle: commanded speeds are the scalar map's, motor currents and rates are
@@ -308,7 +427,14 @@ TEST(Model, AllRotorSlotsAtOnceEqualThePerRotorDefinitions) {
         EXPECT_NEAR(sd.w()[i], (pmsmTorque_N_m(v.motor, t.current_A[i]) - t.torque_N_m[i]) / v.prop.rotor_inertia_kg_m2,
                     1e-9 * (1.0 + std::fabs(sd.w()[i]))) << name;
       } else {
-        EXPECT_NEAR(w_cmd[i], m.commandedSpeed(u.u[i]), 1e-12 * (1.0 + w_cmd[i])) << name;
+        double w_def = 0.0;  // the input maps' definitions
+        switch (v.motor.input) {
+          case InputKind::Speed: w_def = u.u[i]; break;
+          case InputKind::Thrust: w_def = std::sqrt(u.u[i] / v.prop.kT_N_s2); break;
+          case InputKind::Throttle: w_def = throttleToSpeed(v.motor, u.u[i]); break;
+          default: ADD_FAILURE() << name << ": non-PMSM motor with a voltage input";
+        }
+        EXPECT_NEAR(w_cmd[i], w_def, 1e-12 * (1.0 + w_def)) << name;
         if (v.motor.model == MotorModel::FirstOrder) {
           EXPECT_NEAR(sd.w()[i], firstOrderSpeedRate(s.w()[i], w_cmd[i], v.motor.tau_up_s, v.motor.tau_down_s),
                       1e-9 * (1.0 + std::fabs(sd.w()[i]))) << name;

@@ -93,23 +93,55 @@ void inflowRatio(double x, double* r, double* dr) {
     *dr = -1.125 + x * (2.0 * -1.372 + x * (3.0 * -1.718 + x * 4.0 * -0.655));
   }
 }
+
+// c ? a : b for a scalar and lane by lane for rotor arrays, so that one template below serves
+// the scalar functions and their all-slots-at-once versions with the same formula.
+double where(bool c, double a, double b) { return c ? a : b; }
+template <class Cond, class Expr>
+typename Expr::PlainObject where(const Eigen::ArrayBase<Cond>& c, const Eigen::ArrayBase<Expr>& a, double b) {
+  return c.select(a, b);
+}
+
+// Climb branch (V_c >= 0) in closed form: T = K w (pw - u) and T = 2 rho A (u - V_c) u with
+// u = V_c + v_i, a quadratic in u. Returns T; *u_out = u.
+template <class A>
+A climbThrust(const AxialRotorModel& m, const A& w, const A& Vc, A* u_out) {
+  using std::sqrt;
+  const A pw = (m.pitch_m / (2.0 * kPi)) * w;  // pitch speed [m/s]
+  const double a = 2.0 * m.rho * m.disc_area_m2;
+  const A Kw = m.K * w;
+  const A b = Kw - a * Vc;
+  *u_out = (sqrt(b * b + 4.0 * a * Kw * pw) - b) / (2.0 * a);
+  return Kw * (pw - *u_out);
+}
+
+// Drag torque with inflow: the profile part kQ w^2 is unchanged, the induced part T (V_c + v_i)
+// / w replaces its static value kT w^2 v_i0 (v_i0 = inflow_static w); u = V_c + v_i.
+template <class A>
+A inflowTorque(const AxialRotorModel& m, const A& w, const A& T, const A& u) {
+  const A T_static = m.kT * w * w;
+  return m.kQ * w * w + where(w > 1e-9, (T * u - T_static * m.inflow_static * w) / w, 0.0);
+}
+
+template <class A>
+A groundRatio(const A& h, double R) {
+  const A hh = where(h > 0.5 * R, h, 0.5 * R);  // as fmax (NaN -> R/2) without the libm call
+  const A s = R / (4.0 * hh);
+  return 1.0 / (1.0 - s * s);
+}
 }  // namespace
 
 void AxialRotorModel::thrustTorque(double w, double Vc, double* T_out, double* Q_out) const {
-  const double pw = pitch_m / (2.0 * kPi) * w;  // pitch speed [m/s]
-  const double a = 2.0 * rho * disc_area_m2;
-  double T, vi;
+  double T, u;
   if (Vc >= 0.0) {
-    // Climb: T = K w (pw - u), T = 2 rho A (u - Vc) u with u = Vc + v_i  ->  quadratic in u.
-    const double b = K * w - a * Vc;
-    const double u = (-b + std::sqrt(b * b + 4.0 * a * K * w * pw)) / (2.0 * a);
-    T = K * w * (pw - u);
-    vi = u - Vc;
+    T = climbThrust(*this, w, Vc, &u);
   } else {
     // Descent (vortex ring, windmill): no closed form. Newton in the hover induced velocity
     // v_h = sqrt(T / 2 rho A) instead of T, so that an iteration needs no square root:
     // g(v_h) = a v_h^2 - K w (pw - Vc - v_h r(Vc / v_h)) = 0, increasing in v_h, with
     // g' = 2 a v_h + K w (r - x r') from v_i = v_h r(x), x = Vc / v_h.
+    const double pw = pitch_m / (2.0 * kPi) * w;
+    const double a = 2.0 * rho * disc_area_m2;
     double vh = std::sqrt(std::fmax(kT * w * w, 1e-12) / a);
     double r = 1.0, dr = 0.0;
     for (int it = 0; it < 20; ++it) {
@@ -126,20 +158,36 @@ void AxialRotorModel::thrustTorque(double w, double Vc, double* T_out, double* Q
     }
     inflowRatio(Vc / vh, &r, &dr);
     T = a * vh * vh;
-    vi = vh * r;
+    u = Vc + vh * r;
   }
-  const double T_static = kT * w * w;
-  // Torque: profile part unchanged, induced part T (Vc + v_i) / w replaces its static value.
-  const double induced_change = (w > 1e-9) ? (T * (Vc + vi) - T_static * inflow_static * w) / w : 0.0;
   *T_out = T;
-  *Q_out = kQ * w * w + induced_change;
+  *Q_out = inflowTorque(*this, w, T, u);
 }
 
-double groundEffectRatio(double h, double R) {
-  const double hh = h > 0.5 * R ? h : 0.5 * R;  // as fmax (NaN -> R/2) without the libm call
-  const double s = R / (4.0 * hh);
-  return 1.0 / (1.0 - s * s);
+template <int N>
+void AxialRotorModel::thrustTorque(const Eigen::Array<double, N, 1>& w, const Eigen::Array<double, N, 1>& Vc,
+                                   int n_scalar, Eigen::Array<double, N, 1>* T_out,
+                                   Eigen::Array<double, N, 1>* Q_out) const {
+  Eigen::Array<double, N, 1> u;
+  *T_out = climbThrust(*this, w, Vc, &u);
+  *Q_out = inflowTorque(*this, w, *T_out, u);
+  for (int i = 0; i < n_scalar; ++i)
+    if (!(Vc[i] >= 0.0)) thrustTorque(w[i], Vc[i], &(*T_out)[i], &(*Q_out)[i]);
 }
+
+double groundEffectRatio(double h, double R) { return groundRatio(h, R); }
+template <int N>
+Eigen::Array<double, N, 1> groundEffectRatio(const Eigen::Array<double, N, 1>& h, double R) {
+  return groundRatio(h, R);
+}
+
+// The rotor-array widths the model uses (Model::derivativeN).
+template void AxialRotorModel::thrustTorque<4>(const Eigen::Array4d&, const Eigen::Array4d&, int, Eigen::Array4d*,
+                                                Eigen::Array4d*) const;
+template void AxialRotorModel::thrustTorque<kMaxRotors>(const RotorArray&, const RotorArray&, int, RotorArray*,
+                                                         RotorArray*) const;
+template Eigen::Array4d groundEffectRatio<4>(const Eigen::Array4d&, double);
+template RotorArray groundEffectRatio<kMaxRotors>(const RotorArray&, double);
 
 Eigen::Vector3d gimbalFrictionTorque_B(const Eigen::Vector3d& omega_B, const Eigen::Vector3d& cv,
                                        const Eigen::Vector3d& cc) {

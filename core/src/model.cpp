@@ -52,19 +52,21 @@ std::string Model::init(const Vehicle& vehicle) {
   inv_tau_up_ = v_.motor.tau_up_s > 0.0 ? 1.0 / v_.motor.tau_up_s : 0.0;
   inv_tau_down_ = v_.motor.tau_down_s > 0.0 ? 1.0 / v_.motor.tau_down_s : 0.0;
   kT_i_.setZero();
+  thrust_scale_i_.setZero();
   x_i_.setZero();
   y_i_.setZero();
+  z_i_.setZero();
   spin_i_.setZero();
-  active_.setConstant(false);
   mask_.setZero();
   inv_kT_ = 1.0 / v_.prop.kT_N_s2;
   for (int i = 0; i < v_.n_rotors; ++i) {
-    active_[i] = true;
     mask_[i] = 1.0;
     const RotorGeometry& rg = v_.rotors[static_cast<std::size_t>(i)];
     kT_i_[i] = v_.prop.kT_N_s2 * rg.thrust_scale;
+    thrust_scale_i_[i] = rg.thrust_scale;
     x_i_[i] = rg.r_B_m[0];
     y_i_[i] = rg.r_B_m[1];
+    z_i_[i] = rg.r_B_m[2];
     spin_i_[i] = double(rg.spin);
   }
   if (v_.effects.on(Effect::ClimbInflow)) {
@@ -83,25 +85,19 @@ std::string Model::init(const Vehicle& vehicle) {
   return "";
 }
 
-double Model::commandedSpeed(double u) const {
-  switch (v_.motor.input) {
-    case InputKind::Speed: return u;
-    case InputKind::Thrust: return u > 0.0 ? std::sqrt(u / v_.prop.kT_N_s2) : 0.0;
-    case InputKind::Throttle: return throttleToSpeed(v_.motor, u);
-    default: return 0.0;
-  }
-}
-
-RotorArray Model::commandedSpeeds(const RotorArray& u) const {
-  RotorArray w = RotorArray::Zero();
+template <class A>
+A Model::commandedSpeedsOf(const A& u, const A& mask) const {
+  A w = A::Zero();
   switch (v_.motor.input) {
     case InputKind::Speed: w = u; break;
     case InputKind::Thrust: w = (u > 0.0).select((u * inv_kT_).sqrt(), 0.0); break;
     case InputKind::Throttle: w = v_.motor.throttle_gain_rad_s * u + v_.motor.throttle_offset_rad_s; break;
     default: break;
   }
-  return w * mask_;
+  return w * mask;
 }
+
+RotorArray Model::commandedSpeeds(const RotorArray& u) const { return commandedSpeedsOf(u, mask_); }
 
 void Model::rotorThrustTorque(double w, double Vc, double* T, double* Q) const {
   *T = v_.prop.kT_N_s2 * w * w;
@@ -139,10 +135,17 @@ void Model::inputRange(double* lo, double* hi) const {
 void Model::project(State* x, const Input& u) const {
   x->q_WB().normalize();
   if (v_.motor.model == MotorModel::Instant)
-    for (int i = 0; i < v_.n_rotors; ++i) x->w()[i] = commandedSpeed(u.u[i]);
+    x->w() = commandedSpeeds(u.u).matrix();
 }
 
 void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms) const {
+  // Quads and smaller take 4-wide rotor arrays: half the arithmetic of all kMaxRotors slots.
+  if (v_.n_rotors <= 4) derivativeN<4>(s, in, sd, terms);
+  else derivativeN<kMaxRotors>(s, in, sd, terms);
+}
+
+template <int N>
+void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms) const {
   // Hot path: runtime flags were resolved in init(); the always-on terms (thrust, rotor torque,
   // gyroscopic, rotor acceleration) are accumulated as scalars since their directions are fixed
   // in the body (thrust along -z_B, spin axes along +-z_B).
@@ -159,21 +162,24 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
   const double kQ = v_.prop.kQ_N_m_s2, J_r = v_.prop.rotor_inertia_kg_m2;
 
   // --- Stage 1: rotor aerodynamics from the rotor speeds ---
-  // All rotor slots at once as fixed-size arrays (SIMD, no per-rotor branches). Slots past
-  // n_rotors have zero constants and their inputs and speeds are masked to zero, so everything
-  // computed for them is exactly zero.
-  const RotorArray u = active_.select(in.u, 0.0);
-  const RotorArray w_cmd = pmsm_ ? RotorArray(RotorArray::Zero()) : commandedSpeeds(u);
-  const RotorArray w_i = instant_ ? w_cmd : RotorArray(s.w().array() * mask_);
-  const RotorArray w_abs_w = w_i * w_i.abs();  // signed w^2: a reversed rotor pushes the other way
-  const RotorArray T0_i = kT_i_ * w_abs_w;     // static thrust kT w^2 (000 eq. 1.6)
-  RotorArray T_i = T0_i;
-  RotorArray Q_i = kQ * w_abs_w;               // static drag torque kQ w^2
+  // The first N >= n_rotors rotor slots at once as fixed-size arrays (SIMD, no per-rotor
+  // branches). Slots past n_rotors have zero constants and their inputs and speeds are masked to
+  // zero, so everything computed for them is exactly zero.
+  using Arr = Eigen::Array<double, N, 1>;
+  const Arr mask = mask_.head<N>(), kT_i = kT_i_.head<N>(), x_i = x_i_.head<N>(), y_i = y_i_.head<N>(),
+            spin_i = spin_i_.head<N>();
+  const Arr u = (mask > 0.0).select(in.u.head<N>(), 0.0);  // not u * mask: junk (NaN) past n_rotors stays out
+  const Arr w_cmd = pmsm_ ? Arr(Arr::Zero()) : commandedSpeedsOf(u, mask);
+  const Arr w_i = instant_ ? w_cmd : Arr(s.w().head<N>().array() * mask);
+  const Arr w_abs_w = w_i * w_i.abs();  // signed w^2: a reversed rotor pushes the other way
+  const Arr T0_i = kT_i * w_abs_w;      // static thrust kT w^2 (000 eq. 1.6)
+  Arr T_i = T0_i;
+  Arr Q_i = kQ * w_abs_w;               // static drag torque kQ w^2
   // Force and moment of per-rotor thrusts T along -z_B at the hubs: sum of thrustWrench(r_i, T_i).
-  const auto thrustSum = [this](const RotorArray& T) {
+  const auto thrustSum = [&x_i, &y_i](const Arr& T) {
     Wrench w;
     w.F_B_N = Eigen::Vector3d(0.0, 0.0, -T.sum());
-    w.tau_B_N_m = Eigen::Vector3d(-(y_i_ * T).sum(), (x_i_ * T).sum(), 0.0);
+    w.tau_B_N_m = Eigen::Vector3d(-(y_i * T).sum(), (x_i * T).sum(), 0.0);
     return w;
   };
   const Wrench thrust = thrustSum(T0_i);  // static thrust and its moments
@@ -181,41 +187,45 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
   Wrench inflow, ground, rotor_drag;
   Eigen::Vector3d tau_flap = Eigen::Vector3d::Zero();
   if (any_rotor_effect_) {
-    RotorArray dT_inflow = RotorArray::Zero(), dT_ground = RotorArray::Zero();
-    for (int i = 0; i < n; ++i) {
-      const RotorGeometry& rg = v_.rotors[static_cast<std::size_t>(i)];
-      const Eigen::Vector3d v_hub_B = v_B + omega_B.cross(rg.r_B_m);
-      const double w = w_i[i];
-      double T = T0_i[i], Q = Q_i[i];
-      if (climb_inflow_) {
-        // Axial velocity of the disc: climbing (moving along -z_B) is positive.
-        aero_.thrustTorque(w, -v_hub_B[2], &T, &Q);
-        T *= rg.thrust_scale;
-        dT_inflow[i] = T - T0_i[i];
-      }
-      if (ground_effect_) {
-        // Rotor height above the ground z_W = 0: the z_W row of p_W + R_WB r_B.
-        const double h = -(s.p_W()[2] + R_WB.row(2).dot(rg.r_B_m));
-        dT_ground[i] = T * (groundEffectRatio(h, rotor_radius_m_) - 1.0);
-        T += dT_ground[i];
-      }
-      if (rotor_drag_) {
-        rotor_drag += rotorDragWrench(rg.r_B_m, w, v_hub_B, e.rotor_drag_k_N_s2);
-        tau_flap += flappingTorque_B(w, v_hub_B, e.flap_k_N_m_s2);
-      }
-      T_i[i] = T;
-      Q_i[i] = Q;
+    // Hub air velocities v_B + omega_B x r_i of all slots at once (zero geometry past n_rotors).
+    const Arr z_i = z_i_.head<N>();
+    const Arr vx = v_B[0] + (omega_B[1] * z_i - omega_B[2] * y_i);
+    const Arr vy = v_B[1] + (omega_B[2] * x_i - omega_B[0] * z_i);
+    const Arr vz = v_B[2] + (omega_B[0] * y_i - omega_B[1] * x_i);
+    if (climb_inflow_) {
+      // Axial velocity of the disc: climbing (moving along -z_B) is positive.
+      Arr T_axial, Q_axial;
+      aero_.thrustTorque<N>(w_i, -vz, n, &T_axial, &Q_axial);
+      T_i = T_axial * thrust_scale_i_.head<N>();
+      Q_i = Q_axial;
+      inflow = thrustSum(T_i - T0_i);
     }
-    if (climb_inflow_) inflow = thrustSum(dT_inflow);
-    if (ground_effect_) ground = thrustSum(dT_ground);
+    if (ground_effect_) {
+      // Rotor heights above the ground z_W = 0: the z_W row of p_W + R_WB r_B.
+      const Arr h = -(s.p_W()[2] + (R_WB(2, 0) * x_i + R_WB(2, 1) * y_i + R_WB(2, 2) * z_i));
+      const Arr dT_ground = T_i * (groundEffectRatio<N>(h, rotor_radius_m_) - 1.0);
+      T_i += dT_ground;
+      ground = thrustSum(dT_ground);
+    }
+    if (rotor_drag_) {
+      // rotorDragWrench and flappingTorque_B summed over the rotors: in-plane force -k w v_perp
+      // at each hub, its moment r x F = (-r_z F_y, r_z F_x, r_x F_y - r_y F_x), and the flapping
+      // moment k_f w (e_z x v_perp) = k_f w (-v_y, v_x, 0).
+      const Arr kw = e.rotor_drag_k_N_s2 * w_i, fw = e.flap_k_N_m_s2 * w_i;
+      const Arr Fx = -kw * vx, Fy = -kw * vy;
+      rotor_drag.F_B_N = Eigen::Vector3d(Fx.sum(), Fy.sum(), 0.0);
+      rotor_drag.tau_B_N_m =
+          Eigen::Vector3d(-(z_i * Fy).sum(), (z_i * Fx).sum(), (x_i * Fy - y_i * Fx).sum());
+      tau_flap = Eigen::Vector3d(-(fw * vy).sum(), (fw * vx).sum(), 0.0);
+    }
   }
   // Spin axis n = -spin z_B: drag torque on the body -Q n = spin Q z_B; momentum J_r w n.
-  const double drag_tz = (spin_i_ * Q_i).sum();
-  const double h_z = -J_r * (spin_i_ * w_i).sum();
+  const double drag_tz = (spin_i * Q_i).sum();
+  const double h_z = -J_r * (spin_i * w_i).sum();
 
   // --- Stage 2: motors (and battery) ---
-  RotorArray w_dot = RotorArray::Zero(), V_i = RotorArray::Zero(), I_i = RotorArray::Zero(),
-             di_dt = RotorArray::Zero();
+  Arr w_dot = Arr::Zero(), V_i = Arr::Zero(), I_i = Arr::Zero(),
+             di_dt = Arr::Zero();
   double battery_V = 0.0, battery_A = 0.0;
   if (pmsm_) {
     const bool duty = mp.input == InputKind::Duty;
@@ -226,8 +236,8 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
     // converge since R_int is small against the motors' back-EMF impedance.
     const int passes = duty ? 3 : 1;
     for (int pass = 0; pass < passes; ++pass) {
-      V_i = duty ? RotorArray(u * Vbus) : u;
-      I_i = inductive ? RotorArray(s.i_q().array() * mask_) : pmsm_c_.current_A(V_i, w_i);
+      V_i = duty ? Arr(u * Vbus) : u;
+      I_i = inductive ? Arr(s.i_q().head<N>().array() * mask) : pmsm_c_.current_A(V_i, w_i);
       if (bat) {
         const double P = pmsm_c_.power_W(I_i, w_i).sum();
         battery_V = batteryTerminal_V(v_.battery, s.charge_C(), P);
@@ -239,10 +249,10 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
     if (inductive) di_dt = pmsm_c_.currentRate_A_s(V_i, w_i, I_i);
   } else if (!instant_) {
     // First-order lag (seed 001 §3.5) with the inverse time constants resolved in init().
-    w_dot = (w_cmd - w_i) * (w_cmd >= w_i).select(inv_tau_up_, RotorArray::Constant(inv_tau_down_));
+    w_dot = (w_cmd - w_i) * (w_cmd >= w_i).select(inv_tau_up_, Arr::Constant(inv_tau_down_));
   }
   // -J_r w_dot n = spin J_r w_dot z_B
-  const double accel_tz = e.on(Effect::RotorAccel) ? J_r * (spin_i_ * w_dot).sum() : 0.0;
+  const double accel_tz = e.on(Effect::RotorAccel) ? J_r * (spin_i * w_dot).sum() : 0.0;
 
   // --- Stage 3: body contributions ---
   // The always-on terms as scalars (directions fixed in the body); the switchable ones are added
@@ -285,8 +295,12 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
   sd->omega_B() = J_inv_ * (tau_B - omega_B.cross(J_eff_ * omega_B));
   // Slots past n_rotors are exactly zero: their inputs and speeds were masked and their
   // constants are zero (tested: Model.AllRotorSlotsAtOnceEqualThePerRotorDefinitions).
-  sd->w() = w_dot.matrix();
-  sd->i_q() = di_dt.matrix();
+  sd->w().head<N>() = w_dot.matrix();
+  sd->i_q().head<N>() = di_dt.matrix();
+  if constexpr (N < kMaxRotors) {
+    sd->w().tail<kMaxRotors - N>().setZero();
+    sd->i_q().tail<kMaxRotors - N>().setZero();
+  }
   sd->charge_C() = battery_A;
 
   if (terms) {
@@ -308,11 +322,16 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
     put(Term::RotorDrag, rotor_drag.F_B_N, rotor_drag.tau_B_N_m);
     put(Term::BladeFlapping, zero, tau_flap);
     put(Term::GimbalFriction, zero, tau_friction);
-    terms->thrust_N = T_i;
-    terms->torque_N_m = Q_i;
-    terms->w_cmd_rad_s = w_cmd;
-    terms->voltage_V = V_i;
-    terms->current_A = I_i;
+    terms->thrust_N.setZero();
+    terms->thrust_N.head<N>() = T_i;
+    terms->torque_N_m.setZero();
+    terms->torque_N_m.head<N>() = Q_i;
+    terms->w_cmd_rad_s.setZero();
+    terms->w_cmd_rad_s.head<N>() = w_cmd;
+    terms->voltage_V.setZero();
+    terms->voltage_V.head<N>() = V_i;
+    terms->current_A.setZero();
+    terms->current_A.head<N>() = I_i;
     terms->battery_V = battery_V;
     terms->battery_A = battery_A;
     terms->specific_force_B = F_B * inv_mass_;
@@ -320,5 +339,8 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
     terms->total.tau_B_N_m = tau_B;
   }
 }
+
+template void Model::derivativeN<4>(const State&, const Input&, State*, Terms*) const;
+template void Model::derivativeN<kMaxRotors>(const State&, const Input&, State*, Terms*) const;
 
 }  // namespace rb

@@ -3,6 +3,7 @@
 // tau_B [N m] about the CoG (or the pieces of one). Model::derivative sums them; the tests check
 // each signature in isolation; the GUI and the diagnosis show and switch them by name.
 #include "rotorbench/conventions.hpp"
+#include "rotorbench/vehicle.hpp"
 
 namespace rb {
 
@@ -71,11 +72,21 @@ struct AxialRotorModel {
   std::string init(double kT_, double kQ_, double diameter_m, double pitch_m_, double rho_);
   /// Thrust [N] and drag torque [N m] at rotor speed w [rad/s] and axial velocity V_c [m/s].
   void thrustTorque(double w_rad_s, double V_c_m_s, double* thrust_N, double* torque_N_m) const;
+  /// The same for every rotor slot at once: the climb branch as arrays, the slots below
+  /// n_scalar that descend (V_c < 0, iterative) one by one. A slot at w = 0 gets exactly 0 from
+  /// the climb branch, so masked slots past n_rotors need no descent iteration.
+  /// N is 4 or kMaxRotors.
+  template <int N>
+  void thrustTorque(const Eigen::Array<double, N, 1>& w_rad_s, const Eigen::Array<double, N, 1>& V_c_m_s,
+                    int n_scalar, Eigen::Array<double, N, 1>* thrust_N, Eigen::Array<double, N, 1>* torque_N_m) const;
 };
 
 /// Cheeseman-Bennett ground effect T_IGE / T_OGE = 1 / (1 - (R / 4h)^2). The formula holds for
 /// h >= R/2 and is held at its h = R/2 value (4/3) below that; h <= 0 means contact.
 double groundEffectRatio(double height_m, double rotor_radius_m);
+/// Every rotor slot at once (N is 4 or kMaxRotors).
+template <int N>
+Eigen::Array<double, N, 1> groundEffectRatio(const Eigen::Array<double, N, 1>& height_m, double rotor_radius_m);
 
 /// Gimbal bearing friction -c_v omega - c_c tanh(omega / 0.01 rad/s) per body axis.
 Eigen::Vector3d gimbalFrictionTorque_B(const Eigen::Vector3d& omega_B_rad_s,

@@ -102,9 +102,8 @@ class Model {
   /// V_c (+ climbing): kT w^2, kQ w^2, changed by the climb-inflow effect when it is on.
   void rotorThrustTorque(double w_rad_s, double V_c_m_s, double* thrust_N, double* torque_N_m) const;
 
-  /// Rotor speed [rad/s] commanded by an input value (speed, thrust, throttle models).
-  double commandedSpeed(double u) const;
-  /// commandedSpeed of every rotor slot at once (0 past n_rotors for finite u, and for PMSM inputs).
+  /// Rotor speeds [rad/s] commanded by the input values of every rotor slot (speed, thrust,
+  /// throttle models: u, sqrt(u / kT), throttleToSpeed); 0 past n_rotors and for PMSM inputs.
   RotorArray commandedSpeeds(const RotorArray& u) const;
   /// Input value that holds rotor i at speed w in steady state under axial velocity V_c
   /// (inverse of the motor model; battery_V is used for duty inputs).
@@ -118,6 +117,12 @@ class Model {
   void project(State* x, const Input& u) const;
 
  private:
+  // derivative() on the first N rotor slots (N = 4 for quads and smaller, else kMaxRotors).
+  template <int N>
+  void derivativeN(const State& x, const Input& u, State* xdot, Terms* terms) const;
+  template <class A>
+  A commandedSpeedsOf(const A& u, const A& mask) const;
+
   Vehicle v_;
   Eigen::Matrix3d J_eff_ = Eigen::Matrix3d::Identity();
   Eigen::Matrix3d J_inv_ = Eigen::Matrix3d::Identity();
@@ -129,11 +134,10 @@ class Model {
   bool gimbal_ = false, ground_effect_ = false, pmsm_ = false, instant_ = false, any_rotor_effect_ = false;
   bool climb_inflow_ = false, rotor_drag_ = false;
   // Per-rotor constants in rotor order and the motor's coefficients, so that the step reads them
-  // straight and divides nothing: kT times the rotor's thrust_scale [N/(rad/s)^2], hub x and y
-  // in body FRD [m], spin (+1 ccw, -1 cw).
-  RotorArray kT_i_ = RotorArray::Zero(), x_i_ = RotorArray::Zero(), y_i_ = RotorArray::Zero(),
-             spin_i_ = RotorArray::Zero();
-  Eigen::Array<bool, kMaxRotors, 1> active_ = Eigen::Array<bool, kMaxRotors, 1>::Constant(false);  ///< slot < n_rotors
+  // straight and divides nothing: kT times the rotor's thrust_scale [N/(rad/s)^2], thrust_scale
+  // [-], hub position in body FRD [m], spin (+1 ccw, -1 cw). Zero past n_rotors.
+  RotorArray kT_i_ = RotorArray::Zero(), thrust_scale_i_ = RotorArray::Zero(), x_i_ = RotorArray::Zero(),
+             y_i_ = RotorArray::Zero(), z_i_ = RotorArray::Zero(), spin_i_ = RotorArray::Zero();
   RotorArray mask_ = RotorArray::Zero();  ///< 1 for slot < n_rotors, else 0 (multiplies finite values)
   double inv_kT_ = 0.0;  ///< 1/kT for thrust inputs
   PmsmCoefficients pmsm_c_;

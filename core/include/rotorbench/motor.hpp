@@ -41,20 +41,17 @@ struct PmsmCoefficients {
   double copper_W_per_A2 = 0.0;  ///< 1.5 R [ohm]
 
   static PmsmCoefficients of(const MotorParams& m);
-  double current_A(double V, double w_rad_s) const { return i_per_V * V - i_per_w * w_rad_s; }
-  double currentRate_A_s(double V, double w_rad_s, double i_q_A) const {
+  // Each for a double or a RotorArray (every rotor slot at once): one formula for both.
+  template <class A>
+  A current_A(const A& V, const A& w_rad_s) const { return i_per_V * V - i_per_w * w_rad_s; }
+  template <class A>
+  A currentRate_A_s(const A& V, const A& w_rad_s, const A& i_q_A) const {
     return rate_per_V * V - rate_per_w * w_rad_s - rate_per_A * i_q_A;
   }
-  double torque_N_m(double i_q_A) const { return tau_per_A * i_q_A; }
-  double power_W(double i_q_A, double w_rad_s) const {
-    return tau_per_A * i_q_A * w_rad_s + copper_W_per_A2 * i_q_A * i_q_A;
-  }
-  // The same, for every rotor slot at once.
-  RotorArray current_A(const RotorArray& V, const RotorArray& w_rad_s) const { return i_per_V * V - i_per_w * w_rad_s; }
-  RotorArray currentRate_A_s(const RotorArray& V, const RotorArray& w_rad_s, const RotorArray& i_q_A) const {
-    return rate_per_V * V - rate_per_w * w_rad_s - rate_per_A * i_q_A;
-  }
-  RotorArray power_W(const RotorArray& i_q_A, const RotorArray& w_rad_s) const {
+  template <class A>
+  A torque_N_m(const A& i_q_A) const { return tau_per_A * i_q_A; }
+  template <class A>
+  A power_W(const A& i_q_A, const A& w_rad_s) const {
     return tau_per_A * i_q_A * w_rad_s + copper_W_per_A2 * i_q_A * i_q_A;
   }
 };
