@@ -113,10 +113,14 @@ double signalScale(const std::vector<Prediction>& ps, const std::string& c) {
   return s > 0.0 && std::isfinite(s) ? s : 1.0;
 }
 
+// Mean square of a noise floor; an unknown (non-finite) floor counts as none, so that the
+// whole gap is taken as reducible rather than poisoning the sums with a NaN.
+double noiseSquare(double noise_floor) { return std::isfinite(noise_floor) ? noise_floor * noise_floor : 0.0; }
+
 // A gap stands above its noise floor when the part above it is at least a fifth of its mean
 // square (its RMS some 12 % above the floor): noise floors are estimates, good to a few percent.
 bool aboveNoise(double rmse, double noise_floor) {
-  const double b2 = rmse * rmse, n2 = std::isfinite(noise_floor) ? noise_floor * noise_floor : 0.0;
+  const double b2 = rmse * rmse, n2 = noiseSquare(noise_floor);
   return b2 - n2 > 0.2 * b2;
 }
 
@@ -131,7 +135,7 @@ double closedShare(const std::vector<ChannelGap>& gaps, const std::map<std::stri
     if (it == scale.end() || !std::isfinite(g.before.rmse) || !std::isfinite(g.after.rmse)) continue;
     const double w = 1.0 / (it->second * it->second);
     const double b2 = g.before.rmse * g.before.rmse, a2 = g.after.rmse * g.after.rmse;
-    const double n2 = std::isfinite(g.before.noise_floor) ? g.before.noise_floor * g.before.noise_floor : 0.0;
+    const double n2 = noiseSquare(g.before.noise_floor);
     if (aboveNoise(g.before.rmse, g.before.noise_floor)) {
       closed += w * (b2 - a2);
       reducible += w * (b2 - n2);
@@ -421,7 +425,7 @@ DiagnosisResult diagnoseData(const Vehicle& nominal, const LogSet& data, const D
     ctx.scale[c] = std::max(signalScale(ctx.train_nominal, c), std::isfinite(g.noise_floor) ? 3.0 * g.noise_floor : 0.0);
     if (std::isfinite(g.noise_floor) && g.noise_floor > 1e-6 * ctx.scale[c]) ctx.fit_sigma[c] = g.noise_floor;
     // Dominant: the largest gap above the noise floor relative to the signal's RMS.
-    const double n2 = std::isfinite(g.noise_floor) ? g.noise_floor * g.noise_floor : 0.0;
+    const double n2 = noiseSquare(g.noise_floor);
     const double reducible = (g.rmse * g.rmse - n2) / (ctx.scale[c] * ctx.scale[c]);
     if (reducible > worst_any) worst_any = reducible, any_dominant = c;
     if (aboveNoise(g.rmse, g.noise_floor) && reducible > worst) worst = reducible, ctx.dominant = c;
