@@ -106,7 +106,7 @@ int cmdLogInfo(const LogArgs& a) {
   try {
     rb::alog::MapOptions mo;
     mo.session = a.session;
-    const rb::ImportedLog im = rb::alog::importAutopilotLog(a.file, mo);
+    const rb::ImportedLog im = rb::alog::importAutopilotLog(a.file, info, mo);
     for (const auto& [k, v] : im.log_params) std::printf("preset    %s: %s\n", k.c_str(), v.c_str());
     std::printf("channels  %zu rows, %s\n", im.log.rows, [&] {
       std::string s;

@@ -227,6 +227,37 @@ TEST(AlogMap, MappingFileGivesTheMotorOrderAndRejectsUnknownKeys) {
   EXPECT_THROW((void)rb::alog::importAutopilotLog(f, o), rb::InputError);
 }
 
+TEST(AlogMap, ImportFromAnInfoAlreadyReadEqualsTheOneThatReadsIt) {
+  // `log info` hands the Info it shows to the importer instead of having the file scanned again.
+  const auto sameData = [](const rb::LogData& a, const rb::LogData& b) {
+    if (a.rows != b.rows || a.columns != b.columns || a.meta != b.meta || a.data.size() != b.data.size()) return false;
+    for (const auto& [c, v] : a.data) {
+      if (!b.has(c) || b.col(c).size() != v.size()) return false;
+      for (std::size_t k = 0; k < v.size(); ++k)
+        if (!(v[k] == b.col(c)[k] || (std::isnan(v[k]) && std::isnan(b.col(c)[k])))) return false;  // NaN: missing
+    }
+    return true;
+  };
+  struct Case {
+    const char* file;
+    int session;
+  };
+  for (const Case c : {Case{"/ulog/px4_real_quad_uavcan_esc_status.ulg", 0},
+                       Case{"/ardupilot/arducopter462_real_pixhawk4_first80KiB.bin", 0},
+                       Case{"/blackbox/bf429_real_mambaf722_3sessions_btfl_002.bbl", 2}}) {
+    const std::string f = kLogs + c.file;
+    rb::alog::MapOptions o;
+    o.session = c.session;
+    const rb::ImportedLog a = rb::alog::importAutopilotLog(f, o);
+    const rb::ImportedLog b = rb::alog::importAutopilotLog(f, rb::alog::readInfo(f, c.session > 0 ? c.session : 1), o);
+    EXPECT_TRUE(sameData(a.log, b.log)) << f;
+    EXPECT_EQ(a.notes, b.notes) << f;
+    EXPECT_EQ(a.log_params, b.log_params) << f;
+    EXPECT_EQ(a.mapping, b.mapping) << f;
+    EXPECT_EQ(a.source_rows, b.source_rows) << f;
+  }
+}
+
 TEST(AlogMap, AnyLogDispatchesOnContent) {
   // A Log CSV v1 file, a non-log and an empty file: read, or refused with the reason.
   const std::string csv = testing::TempDir() + "/rb_any.csv";

@@ -449,13 +449,15 @@ std::vector<Channel> channelsFor(Format f, const std::string& path, const Info& 
   return ch;
 }
 
-}  // namespace
+// The session MapOptions select: their own, else the mapping file's, else the first.
+int sessionOf(const MapOptions& o, const UserMapping& um) {
+  return o.session > 0 ? o.session : (um.session > 0 ? um.session : 1);
+}
 
-ImportedLog importAutopilotLog(const std::string& path, const MapOptions& o) {
-  const UserMapping um = readUserMapping(o.mapping);
-  const int session = o.session > 0 ? o.session : (um.session > 0 ? um.session : 1);
-  const Format f = detectFormat(path);
-  const Info info = readInfo(path, session);
+// Both importAutopilotLog overloads: `info` is the log's Info of `session`.
+ImportedLog importWithInfo(const std::string& path, const Info& info, const UserMapping& um, int session,
+                           const MapOptions& o) {
+  const Format f = info.format;
   ImportedLog im;
   im.mapping = o.mapping.empty() ? std::string("built-in ") + toString(f) + " map" : o.mapping;
   im.vehicle = o.vehicle.empty() ? um.vehicle : o.vehicle;
@@ -579,6 +581,19 @@ ImportedLog importAutopilotLog(const std::string& path, const MapOptions& o) {
   for (const std::string& w : data.warnings)
     if (std::find(info.warnings.begin(), info.warnings.end(), w) == info.warnings.end()) im.notes.push_back("reader: " + w);
   return im;
+}
+
+}  // namespace
+
+ImportedLog importAutopilotLog(const std::string& path, const MapOptions& o) {
+  const UserMapping um = readUserMapping(o.mapping);
+  const int session = sessionOf(o, um);
+  return importWithInfo(path, readInfo(path, session), um, session, o);
+}
+
+ImportedLog importAutopilotLog(const std::string& path, const Info& info, const MapOptions& o) {
+  const UserMapping um = readUserMapping(o.mapping);
+  return importWithInfo(path, info, um, sessionOf(o, um), o);
 }
 
 ImportedLog importAnyLog(const std::string& path, const MapOptions& o) {

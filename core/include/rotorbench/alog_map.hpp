@@ -66,6 +66,10 @@ Data read(const std::string& path, const std::vector<Request>& req, int session 
 /// holds what the log says that a vehicle preset can use (motor order, PWM range, cells).
 /// Throws InputError if the file is unreadable or holds no rate gyro channel.
 ImportedLog importAutopilotLog(const std::string& path, const MapOptions& o = {});
+/// The same from the log's Info already read: readInfo(path, session) for the session `o`
+/// selects (o.session, else the mapping's, else 1). For a caller that shows the Info as well
+/// (`rotorbench log info`), so that the file is scanned for it once, not twice.
+ImportedLog importAutopilotLog(const std::string& path, const Info& info, const MapOptions& o);
 
 /// Any log Rotorbench reads, by content: an autopilot log through its built-in map (o.mapping
 /// then optional, an [autopilot] file), else a CSV through the mapping o.mapping (log_import.hpp),
