@@ -773,15 +773,13 @@ Info readInfo(const std::string& path) {
         break;
       }
     if (ti == static_cast<std::size_t>(-1)) {
-      const auto key = std::make_pair(f.name, inst);
-      auto it = index.find(key);
-      if (it == index.end()) {
+      const auto [it, fresh] = index.try_emplace(std::make_pair(f.name, inst), info.topics.size());
+      if (fresh) {
         Topic tp;
         tp.name = f.name;
         tp.instance = inst;
         info.topics.push_back(std::move(tp));
         topic_fmt.push_back(&f);
-        it = index.emplace(key, info.topics.size() - 1).first;
       }
       ti = it->second;
       pt.topics.emplace_back(inst, ti);
@@ -801,13 +799,9 @@ Info readInfo(const std::string& path) {
       const std::size_t vi = static_cast<std::size_t>(pt.b);
       const std::string val = f.fields[vi].type == 'f' ? floatText(static_cast<float>(v.value(vi)))
                                                         : std::to_string(v.value(vi));
-      auto it = param_index.find(name);
-      if (it == param_index.end()) {
-        param_index.emplace(name, info.params.size());
-        info.params.emplace_back(name, val);
-      } else {
-        info.params[it->second].second = val;
-      }
+      const auto [it, fresh] = param_index.try_emplace(name, info.params.size());
+      if (fresh) info.params.emplace_back(name, val);
+      else info.params[it->second].second = val;
     } else if (pt.special == kMsg) {
       const std::string_view text = v.text(static_cast<std::size_t>(pt.a));
       if (info.messages.size() < kMaxMessages) {
@@ -879,25 +873,22 @@ Data read(const std::string& path, const std::vector<Request>& req) {
 
   sc.run([&](const MessageFormat& f, const std::uint8_t* rec, std::uint64_t, double t) {
     Plan* planp = last[f.id].first == &f ? last[f.id].second : nullptr;
-    auto pit = plans.end();
-    if (!planp) pit = plans.find(&f);
-    if (!planp && pit == plans.end()) {
-      Plan p;
-      const auto range = by_topic.equal_range(f.name);
-      for (auto it = range.first; it != range.second; ++it) {
-        const Request& rq = req[it->second];
-        if (f.instance_field < 0 && rq.instance > 0) continue;
-        for (std::size_t i = 0; i < f.fields.size(); ++i)
-          if (f.fields[i].name == rq.field && !isStringChar(f.fields[i].type)) {
-            p.targets.push_back(Target{it->second, i, {}});
-            break;
-          }
-      }
-      pit = plans.emplace(&f, std::move(p)).first;
-    }
     if (!planp) {
+      const auto [pit, fresh] = plans.try_emplace(&f);
       planp = &pit->second;
       last[f.id] = {&f, planp};
+      if (fresh) {
+        const auto range = by_topic.equal_range(f.name);
+        for (auto it = range.first; it != range.second; ++it) {
+          const Request& rq = req[it->second];
+          if (f.instance_field < 0 && rq.instance > 0) continue;
+          for (std::size_t i = 0; i < f.fields.size(); ++i)
+            if (f.fields[i].name == rq.field && !isStringChar(f.fields[i].type)) {
+              planp->targets.push_back(Target{it->second, i, {}});
+              break;
+            }
+        }
+      }
     }
     Plan& plan = *planp;
     if (plan.targets.empty()) return;
