@@ -17,7 +17,7 @@ struct Batch {
   GLsizei count;
   ImU32 col;
   ImVec4 clip;
-  bool segments;
+  GLenum mode;  // GL_LINE_STRIP, GL_LINES, or 0: an opaque fill of the clip rectangle
 };
 
 struct LinesState {
@@ -66,6 +66,20 @@ void drawBatch(const ImDrawList*, const ImDrawCmd* cmd) {
   const ImVec2 dp = ImGui::GetDrawData()->DisplayPos, ds = ImGui::GetDrawData()->DisplaySize;
   const ImVec2 fs = io.DisplayFramebufferScale;
   const int fb_h = static_cast<int>(ds.y * fs.y);
+  // As the ImGui backend sets its scissor (truncating).
+  glScissor(static_cast<int>((b.clip.x - dp.x) * fs.x), static_cast<int>(fb_h - (b.clip.w - dp.y) * fs.y),
+            static_cast<int>((b.clip.z - b.clip.x) * fs.x), static_cast<int>((b.clip.w - b.clip.y) * fs.y));
+  if (b.mode == 0) {
+    // An opaque fill as a scissored clear: no shader, no blending, no vertices.
+    GLfloat clear[4];
+    glGetFloatv(GL_COLOR_CLEAR_VALUE, clear);
+    const ImVec4 c = ImGui::ColorConvertU32ToFloat4(b.col);
+    glClearColor(c.x, c.y, c.z, 1.0f);
+    glClear(GL_COLOR_BUFFER_BIT);
+    glClearColor(clear[0], clear[1], clear[2], clear[3]);
+    glScissor(scissor[0], scissor[1], scissor[2], scissor[3]);
+    return;
+  }
   glUseProgram(g.program);
   const float L = dp.x, R = dp.x + ds.x, T = dp.y, B = dp.y + ds.y;
   const float ortho[16] = {2.0f / (R - L), 0, 0, 0, 0, 2.0f / (T - B), 0, 0, 0, 0, -1, 0,
@@ -73,8 +87,6 @@ void drawBatch(const ImDrawList*, const ImDrawCmd* cmd) {
   glUniformMatrix4fv(g.u_projection, 1, GL_FALSE, ortho);
   const ImVec4 c = ImGui::ColorConvertU32ToFloat4(b.col);
   glUniform4f(g.u_color, c.x, c.y, c.z, c.w);
-  glScissor(static_cast<int>((b.clip.x - dp.x) * fs.x), static_cast<int>(fb_h - (b.clip.w - dp.y) * fs.y),
-            static_cast<int>((b.clip.z - b.clip.x) * fs.x), static_cast<int>((b.clip.w - b.clip.y) * fs.y));
   glBindVertexArray(g.vao);
   glBindBuffer(GL_ARRAY_BUFFER, g.vbo);
   if (!g.uploaded) {
@@ -82,7 +94,7 @@ void drawBatch(const ImDrawList*, const ImDrawCmd* cmd) {
                  GL_STREAM_DRAW);
     g.uploaded = true;
   }
-  glDrawArrays(b.segments ? GL_LINES : GL_LINE_STRIP, b.first, b.count);
+  glDrawArrays(b.mode, b.first, b.count);
   glUseProgram(static_cast<GLuint>(prog));
   glBindVertexArray(static_cast<GLuint>(vao));
   glBindBuffer(GL_ARRAY_BUFFER, static_cast<GLuint>(abuf));
@@ -137,15 +149,29 @@ void glLinesNewFrame() {
   g.uploaded = false;
 }
 
-bool glLinesAdd(ImDrawList* dl, const ImVec2* pts, int n, ImU32 col, const ImVec4& clip, bool segments) {
-  if (!g.ready || n < 2) return false;
-  Batch b{static_cast<GLint>(g.vertices.size() / 2), static_cast<GLsizei>(n), col, clip, segments};
+namespace {
+void addBatch(ImDrawList* dl, const ImVec2* pts, int n, ImU32 col, const ImVec4& clip, GLenum mode) {
+  g.batches.push_back(Batch{static_cast<GLint>(g.vertices.size() / 2), static_cast<GLsizei>(n), col, clip, mode});
   for (int i = 0; i < n; ++i) {
     g.vertices.push_back(pts[i].x);
     g.vertices.push_back(pts[i].y);
   }
-  g.batches.push_back(b);
   dl->AddCallback(drawBatch, reinterpret_cast<void*>(g.batches.size() - 1));
+}
+}  // namespace
+
+bool glLinesAdd(ImDrawList* dl, const ImVec2* pts, int n, ImU32 col, const ImVec4& clip, bool segments) {
+  if (!g.ready || n < 2) return false;
+  addBatch(dl, pts, n, col, clip, segments ? GL_LINES : GL_LINE_STRIP);
+  return true;
+}
+
+bool glFillRect(ImDrawList* dl, const ImVec2& min, const ImVec2& max, ImU32 col) {
+  if (!g.ready) return false;
+  const ImVec2 cmin = dl->GetClipRectMin(), cmax = dl->GetClipRectMax();
+  const ImVec4 r(std::max(min.x, cmin.x), std::max(min.y, cmin.y), std::min(max.x, cmax.x), std::min(max.y, cmax.y));
+  if (r.z <= r.x || r.w <= r.y) return true;  // clipped away
+  addBatch(dl, nullptr, 0, col, r, 0);
   return true;
 }
 

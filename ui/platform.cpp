@@ -95,8 +95,11 @@ std::string Platform::init(const PlatformOptions& o) {
   ImGuiStyle& st = ImGui::GetStyle();
   // Opaque panel background, the same colour as the framebuffer clear (see setPanelBackgrounds).
   st.Colors[ImGuiCol_WindowBg] = ImVec4(kClear[0], kClear[1], kClear[2], 1.0f);
-  st.WindowRounding = 3.0f;
-  st.FrameRounding = 2.0f;
+  // Square corners throughout: a rounded frame is a polygon of some twenty triangles plus an
+  // antialiased fringe where a square one is two, and llvmpipe pays per triangle (measured with
+  // valgrind under Xvfb: 8 % of a frame's instructions with the panels' rounded widgets).
+  st.WindowRounding = st.ChildRounding = st.FrameRounding = st.PopupRounding = 0.0f;
+  st.ScrollbarRounding = st.GrabRounding = st.TabRounding = 0.0f;
   st.WindowBorderSize = 1.0f;
   ImGui_ImplGlfw_InitForOpenGL(window_, true);
   ImGui_ImplOpenGL3_Init("#version 330 core");

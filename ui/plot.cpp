@@ -239,6 +239,16 @@ ImU32 withAlpha(ImU32 c, float a) {
   return ImGui::ColorConvertFloat4ToU32(v);
 }
 
+// The opaque colour that blending `top` over the panel background gives. The panel background is
+// opaque WindowBg (or the framebuffer clear of the same colour while panels tile), so this is
+// exactly what the blended fill would show.
+ImU32 overWindowBg(ImU32 top) {
+  const ImVec4 t = ImGui::ColorConvertU32ToFloat4(top), b = ImGui::GetStyleColorVec4(ImGuiCol_WindowBg);
+  const float a = t.w;
+  return ImGui::ColorConvertFloat4ToU32(
+      ImVec4(t.x * a + b.x * (1 - a), t.y * a + b.y * (1 - a), t.z * a + b.z * (1 - a), 1.0f));
+}
+
 }  // namespace
 
 void releasePlotScratch() {
@@ -427,7 +437,8 @@ bool timePlot(const char* id, const ImVec2& size, PlotSeries* series, int n_seri
   const ImU32 col_grid = withAlpha(ImGui::GetColorU32(ImGuiCol_Text), 0.10f);
   const ImU32 col_text = ImGui::GetColorU32(ImGuiCol_Text);
   const ImU32 col_dim = ImGui::GetColorU32(ImGuiCol_TextDisabled);
-  dl->AddRectFilled(pr.Min, pr.Max, col_bg, style.FrameRounding);
+  // The pane background is most of the pane's pixels: drawn opaque without blending when GL is up.
+  if (!glFillRect(dl, pr.Min, pr.Max, overWindowBg(col_bg))) dl->AddRectFilled(pr.Min, pr.Max, col_bg, style.FrameRounding);
   char buf[64];
 
   {  // time axis
@@ -549,8 +560,8 @@ bool timePlot(const char* id, const ImVec2& size, PlotSeries* series, int n_seri
     const ImRect& r = st.legend[s];
     if (r.Max.y > pr.Max.y) break;  // no room
     const char* lab = ps.label ? ps.label : "";
-    dl->AddRectFilled(r.Min, r.Max, withAlpha(col_bg, 0.85f), 2.0f);
-    if (s == legend_hover) dl->AddRect(r.Min, r.Max, withAlpha(col_text, 0.4f), 2.0f);
+    dl->AddRectFilled(r.Min, r.Max, withAlpha(col_bg, 0.85f), style.FrameRounding);
+    if (s == legend_hover) dl->AddRect(r.Min, r.Max, withAlpha(col_text, 0.4f), style.FrameRounding);
     const ImVec2 sp(r.Min.x + 2.0f, r.Min.y + 1.0f + 0.5f * (th - sw));
     if (ps.visible)
       dl->AddRectFilled(sp, ImVec2(sp.x + sw, sp.y + sw), ps.color);
@@ -564,7 +575,7 @@ bool timePlot(const char* id, const ImVec2& size, PlotSeries* series, int n_seri
     const ImVec2 msz = ImGui::CalcTextSize(msg);
     const ImVec2 mp(pr.Max.x - msz.x - 6.0f, pr.Max.y - msz.y - 3.0f);
     dl->AddRectFilled(ImVec2(mp.x - 3.0f, mp.y - 1.0f), ImVec2(mp.x + msz.x + 3.0f, mp.y + msz.y + 1.0f),
-                      withAlpha(col_bg, 0.85f), 2.0f);
+                      withAlpha(col_bg, 0.85f), style.FrameRounding);
     dl->AddText(mp, col_dim, msg);
   }
 

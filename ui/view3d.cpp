@@ -452,7 +452,7 @@ void drawVehicle(ImDrawList* dl, const ImVec2& origin, const ImVec2& size, const
     const ImVec2 tsz = textSize("ccw");
     const float lh = std::max(tsz.y, 10.0f) + 2.0f;
     const float x = rect_max.x - 56.0f, y = origin.y + 6.0f;
-    dl->AddRectFilled(ImVec2(x - 6, y - 3), ImVec2(rect_max.x - 4, y + 2 * lh + 1), IM_COL32(0, 0, 0, 110), 3.0f);
+    dl->AddRectFilled(ImVec2(x - 6, y - 3), ImVec2(rect_max.x - 4, y + 2 * lh + 1), IM_COL32(0, 0, 0, 110));
     dl->AddCircleFilled(ImVec2(x + 4, y + 0.5f * lh), 4.0f, kCcwCol, 12);
     text(dl, ImVec2(x + 13, y), kCcwCol, "ccw");
     dl->AddCircleFilled(ImVec2(x + 4, y + 1.5f * lh), 4.0f, kCwCol, 12);
