@@ -94,7 +94,12 @@ void drawBatch(const ImDrawList*, const ImDrawCmd* cmd) {
                  GL_STREAM_DRAW);
     g.uploaded = true;
   }
+  // GL lines are aliased, so an opaque colour needs no blending: llvmpipe then writes each
+  // fragment without reading the framebuffer back.
+  const bool opaque = (b.col & IM_COL32_A_MASK) == IM_COL32_A_MASK;
+  if (opaque) glDisable(GL_BLEND);
   glDrawArrays(b.mode, b.first, b.count);
+  if (opaque) glEnable(GL_BLEND);  // the ImGui backend draws with blending on
   glUseProgram(static_cast<GLuint>(prog));
   glBindVertexArray(static_cast<GLuint>(vao));
   glBindBuffer(GL_ARRAY_BUFFER, static_cast<GLuint>(abuf));
