@@ -47,10 +47,11 @@ void stepBench(benchmark::State& st, bool all_effects, IntegratorKind k) {
 
 // The machine's floor for the nominal model: the same vehicle (four rotors, algebraic PMSM
 // current, gyroscopic and rotor-acceleration torques, diagonal inertia) written by hand as one
-// straight function with every constant folded, integrated by the same rk4Step on the same
-// 30-element state. It has none of the model's switches, named terms or general geometry, so it
-// is what "ns per RK4 step" can be on this machine at best; BM_Rk4StepNominal / this ratio is
-// the cost of the general model. Not a product path: nothing else uses it.
+// straight function with every constant folded, integrated by the same RK4 on the same state
+// (its first 20 elements, as integrate() does for a quad without motor inductance). It has none
+// of the model's switches, named terms or general geometry, so it is what "ns per RK4 step" can
+// be on this machine at best; BM_Rk4StepNominal / this ratio is the cost of the general model.
+// Not a product path: nothing else uses it.
 struct MinimalQuad {
   double kT, kQ, J_r, inv_J_r, inv_m, m_g, i_per_V, i_per_w, tau_per_A;
   double x[4], y[4], spin[4];
@@ -119,7 +120,7 @@ void BM_Rk4StepMinimalReference(benchmark::State& st) {
   long n = 0;
   for (auto _ : st) {
     if (++n % 10000 == 0) x = x0;
-    rk4Step(f, x.x, 1e-4);
+    rk4StepHead<State::kW + 4>(f, x.x, 1e-4);  // as integrate() does for this vehicle
     x.q_WB().normalize();
     benchmark::DoNotOptimize(x.x.data());
     benchmark::ClobberMemory();

@@ -84,3 +84,48 @@ TEST(Integrators, QuaternionStaysUnitAfterEveryStep) {
     ASSERT_NEAR(s.q_WB().norm(), 1.0, 1e-14);
   }
 }
+
+TEST(Integrators, Rk4OnTheLiveStatePrefixEqualsFullRk4BitForBit) {
+  // integrate() takes RK4 on the first Model::liveStateDim() elements for quads without motor
+  // inductance. That is only sound if every element past it has zero derivative; then both give
+  // the same state bit for bit. Checked over 2 s of a rolling, climbing flight with every effect.
+  for (const auto& [model, input] : {std::pair{MotorModel::FirstOrder, InputKind::Speed},
+                                     std::pair{MotorModel::Pmsm, InputKind::Voltage}}) {
+    Vehicle v = rbtest::quadX(model, input);
+    for (int i = 0; i < kEffectCount; ++i) v.effects.set(static_cast<Effect>(i), true);
+    v.effects.set(Effect::Gimbal, false);
+    v.effects.rotor_drag_k_N_s2 = 1e-4;
+    Model m;
+    ASSERT_EQ(m.init(v), "");
+    ASSERT_EQ(m.liveStateDim(), State::kW + 4);
+    State a = State::atRest(Eigen::Vector3d(0, 0, -0.4));
+    a.v_W() = Eigen::Vector3d(1.0, 0.5, -2.0);
+    a.omega_B() = Eigen::Vector3d(1.0, -0.5, 0.2);
+    Input u;
+    if (model == MotorModel::Pmsm) {
+      a.w().head(4) << 1500, 1450, 1420, 1480;
+      u.u.head(4) << 9.5, 9.0, 9.2, 9.4;
+    } else {
+      a.w().head(4) << 950, 900, 880, 920;
+      u.u.head(4) << 990, 900, 880, 920;
+    }
+    State b = a;
+    const auto f = [&m, &u](const State::Vec& y, State::Vec* yd) {
+      m.derivative(reinterpret_cast<const State&>(y), u, reinterpret_cast<State*>(yd));
+    };
+    for (int k = 0; k < 20000; ++k) {
+      rk4Step(f, a.x, 1e-4);
+      m.project(&a, u);
+      integrate(IntegratorKind::Rk4, m, &b, u, 1e-4);
+    }
+    EXPECT_TRUE(a.x.allFinite());
+    EXPECT_GT((a.x - State::atRest(Eigen::Vector3d(0, 0, -0.4)).x).norm(), 1.0);  // it moved
+    for (int i = 0; i < State::kDim; ++i) EXPECT_EQ(a.x[i], b.x[i]) << "element " << i;
+  }
+  // Motor inductance makes the currents states, more rotors the other slots.
+  Vehicle L = rbtest::quadX(MotorModel::Pmsm, InputKind::Voltage);
+  L.motor.inductance_H = 1e-5;
+  Model ml;
+  ASSERT_EQ(ml.init(L), "");
+  EXPECT_EQ(ml.liveStateDim(), State::kIq + 4);
+}

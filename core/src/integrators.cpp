@@ -26,7 +26,11 @@ void integrate(IntegratorKind kind, const Model& model, State* x, const Input& u
     model.derivative(reinterpret_cast<const State&>(y), u, reinterpret_cast<State*>(yd));
   };
   switch (kind) {
-    case IntegratorKind::Rk4: rk4Step(f, x->x, dt); break;
+    case IntegratorKind::Rk4:
+      // A quad without motor inductance (the common case) changes only the first 20 elements.
+      if (model.liveStateDim() == State::kW + 4) rk4StepHead<State::kW + 4>(f, x->x, dt);
+      else rk4Step(f, x->x, dt);
+      break;
     case IntegratorKind::Euler: eulerStep(f, x->x, dt); break;
     case IntegratorKind::Dopri5: {
       Dopri5Stats local;

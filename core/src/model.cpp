@@ -38,6 +38,7 @@ std::string Model::init(const Vehicle& vehicle) {
   J_eff_ = v_.J_B_kg_m2;
   if (v_.effects.on(Effect::Gimbal)) J_eff_.diagonal() += v_.effects.gimbal_ring_inertia_kg_m2;
   J_inv_ = J_eff_.inverse();
+  diagonal_inertia_ = J_eff_.isDiagonal(0.0) && J_inv_.isDiagonal(0.0);
   inv_mass_ = 1.0 / v_.mass_kg;
   inv_rotor_inertia_ = 1.0 / v_.prop.rotor_inertia_kg_m2;
   gimbal_ = v_.effects.on(Effect::Gimbal);
@@ -59,6 +60,11 @@ std::string Model::init(const Vehicle& vehicle) {
   spin_i_.setZero();
   mask_.setZero();
   inv_kT_ = 1.0 / v_.prop.kT_N_s2;
+  {
+    const bool currents = pmsm_ && v_.motor.inductance_H > 0.0;  // i_q is a state only then
+    const int w_end = State::kW + (v_.n_rotors <= 4 ? 4 : kMaxRotors);
+    live_dim_ = currents ? (v_.n_rotors <= 4 ? State::kIq + 4 : State::kDim) : w_end;
+  }
   for (int i = 0; i < v_.n_rotors; ++i) {
     mask_[i] = 1.0;
     const RotorGeometry& rg = v_.rotors[static_cast<std::size_t>(i)];
@@ -288,11 +294,19 @@ void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms
     sd->v_W().setZero();
   } else {
     sd->p_W() = s.v_W();
-    sd->v_W() = R_WB * F_B * inv_mass_;
+    // Without drag terms the body force is along z_B only, and R_WB F_B is R_WB's third column
+    // times F_z (the same products without the zero ones).
+    if (airspeed_used) sd->v_W() = R_WB * F_B * inv_mass_;
+    else sd->v_W() = R_WB.col(2) * F_B[2] * inv_mass_;
     sd->v_W()[2] += kGravity_m_s2;  // NED: gravity along +z_W
   }
   sd->q_WB() = quatDerivative(q_WB, omega_B);
-  sd->omega_B() = J_inv_ * (tau_B - omega_B.cross(J_eff_ * omega_B));
+  if (diagonal_inertia_) {
+    // Principal axes (most presets): the same products without the zero off-diagonal terms.
+    sd->omega_B() = J_inv_.diagonal().cwiseProduct(tau_B - omega_B.cross(J_eff_.diagonal().cwiseProduct(omega_B)));
+  } else {
+    sd->omega_B() = J_inv_ * (tau_B - omega_B.cross(J_eff_ * omega_B));
+  }
   // Slots past n_rotors are exactly zero: their inputs and speeds were masked and their
   // constants are zero (tested: Model.AllRotorSlotsAtOnceEqualThePerRotorDefinitions).
   sd->w().head<N>() = w_dot.matrix();

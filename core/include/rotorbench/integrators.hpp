@@ -34,6 +34,23 @@ void rk4Step(F&& f, Vec& x, double h) {
   x += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
 }
 
+/// rk4Step on the first D elements of x only. When every element past D has zero derivative at
+/// every state (the model's unused rotor slots, PMSM currents without inductance, padding; see
+/// Model::liveStateDim) the result is the same bit for bit, with less arithmetic per stage.
+template <int D, class Vec, class F>
+void rk4StepHead(F&& f, Vec& x, double h) {
+  Vec k1, k2, k3, k4, y = x;  // y keeps x's constant tail
+  f(x, &k1);
+  y.template head<D>() = x.template head<D>() + 0.5 * h * k1.template head<D>();
+  f(y, &k2);
+  y.template head<D>() = x.template head<D>() + 0.5 * h * k2.template head<D>();
+  f(y, &k3);
+  y.template head<D>() = x.template head<D>() + h * k3.template head<D>();
+  f(y, &k4);
+  x.template head<D>() += (h / 6.0) * (k1.template head<D>() + 2.0 * k2.template head<D>() +
+                                       2.0 * k3.template head<D>() + k4.template head<D>());
+}
+
 struct Dopri5Options {
   double rtol = 1e-10;
   double atol = 1e-12;

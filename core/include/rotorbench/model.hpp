@@ -94,6 +94,11 @@ class Model {
   /// State derivative at (x, u). terms (optional) receives every named contribution.
   void derivative(const State& x, const Input& u, State* xdot, Terms* terms = nullptr) const;
 
+  /// Number of leading State elements that can change. Past it every element has zero
+  /// derivative at every state: rotor slots past n_rotors when n_rotors <= 4 (the derivative
+  /// writes exact zeros there), PMSM currents without inductance (algebraic), padding.
+  int liveStateDim() const { return live_dim_; }
+
   /// Effective inertia (body plus gimbal rings when that effect is on) [kg m^2].
   const Eigen::Matrix3d& inertia() const { return J_eff_; }
   const AxialRotorModel& rotorAero() const { return aero_; }
@@ -142,6 +147,8 @@ class Model {
   double inv_kT_ = 0.0;  ///< 1/kT for thrust inputs
   PmsmCoefficients pmsm_c_;
   double inv_tau_up_ = 0.0, inv_tau_down_ = 0.0;  ///< first-order lag 1/tau [1/s]
+  int live_dim_ = State::kDim;
+  bool diagonal_inertia_ = false;  ///< J_eff_ (and so J_inv_) without products of inertia
 };
 
 }  // namespace rb
