@@ -134,6 +134,24 @@ int main(int argc, char** argv) {
       }
     }
   }
+  // 2b. Plot pane backgrounds (scissored clears on the GL path) cover their panes in the colour
+  // Dear ImGui's blend would give: dark-style FrameBg (0.16, 0.29, 0.48, alpha 0.54) over the
+  // panel background 0.06 grey, i.e. (29, 47, 73) in 8 bits.
+  // (Not with --identify or --diagnosis: their floating panels cover part of the plots.)
+  for (const auto& [name, r] : rects) {
+    if (identify || diagnosis || name.rfind("plot:", 0) != 0) continue;
+    long bg = 0, all = 0;
+    for (int y = static_cast<int>(r.y0); y < static_cast<int>(r.y1) && y < h; ++y)
+      for (int x = static_cast<int>(r.x0); x < static_cast<int>(r.x1) && x < w; ++x, ++all) {
+        const unsigned char* p = at(x, y);
+        bg += std::abs(p[0] - 29) <= 3 && std::abs(p[1] - 47) <= 3 && std::abs(p[2] - 73) <= 3;
+      }
+    std::printf("%-12s background %.0f %% of the pane\n", name.c_str(), all ? 100.0 * double(bg) / double(all) : 0.0);
+    if (all == 0 || bg < all / 3) {
+      std::printf("FAIL %s: pane background missing or off colour\n", name.c_str());
+      ++failures;
+    }
+  }
   identify |= diagnosis;  // neither has a doublet running: no roll-rate check
   // 3. The roll-rate trace (p, drawn in red 240,90,80) spans a visible height in the rates pane.
   if (!identify && !rects.count("plot:rates")) {
