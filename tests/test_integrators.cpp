@@ -92,9 +92,7 @@ TEST(Integrators, Rk4OnTheLiveStatePrefixEqualsFullRk4BitForBit) {
   for (const auto& [model, input] : {std::pair{MotorModel::FirstOrder, InputKind::Speed},
                                      std::pair{MotorModel::Pmsm, InputKind::Voltage}}) {
     Vehicle v = rbtest::quadX(model, input);
-    for (int i = 0; i < kEffectCount; ++i) v.effects.set(static_cast<Effect>(i), true);
-    v.effects.set(Effect::Gimbal, false);
-    v.effects.rotor_drag_k_N_s2 = 1e-4;
+    rbtest::enableEveryFreeFlightEffect(&v);
     Model m;
     ASSERT_EQ(m.init(v), "");
     ASSERT_EQ(m.liveStateDim(), State::kW + 4);
@@ -102,13 +100,7 @@ TEST(Integrators, Rk4OnTheLiveStatePrefixEqualsFullRk4BitForBit) {
     a.v_W() = Eigen::Vector3d(1.0, 0.5, -2.0);
     a.omega_B() = Eigen::Vector3d(1.0, -0.5, 0.2);
     Input u;
-    if (model == MotorModel::Pmsm) {
-      a.w().head(4) << 1500, 1450, 1420, 1480;
-      u.u.head(4) << 9.5, 9.0, 9.2, 9.4;
-    } else {
-      a.w().head(4) << 950, 900, 880, 920;
-      u.u.head(4) << 990, 900, 880, 920;
-    }
+    rbtest::spinQuadRotors(model, &a, &u);
     State b = a;
     const auto f = [&m, &u](const State::Vec& y, State::Vec* yd) {
       m.derivative(reinterpret_cast<const State&>(y), u, reinterpret_cast<State*>(yd));

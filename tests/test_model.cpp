@@ -198,12 +198,7 @@ TEST(Model, GyroscopicEffectCouplesRollIntoPitch) {
 
 TEST(Model, TermsSumToTotalAndGimbalAddsInertia) {
   Vehicle v = rbtest::quadX(MotorModel::FirstOrder, InputKind::Speed);
-  for (int i = 0; i < kEffectCount; ++i) v.effects.set(static_cast<Effect>(i), true);
-  v.effects.set(Effect::Gimbal, false);
-  v.effects.rate_damping_N_m_s = Eigen::Vector3d::Constant(0.01);
-  v.effects.body_cda_m2 = Eigen::Vector3d::Constant(0.05);
-  v.effects.rotor_drag_k_N_s2 = 1e-4;
-  v.effects.flap_k_N_m_s2 = 1e-6;
+  rbtest::enableEveryFreeFlightEffect(&v);
   Model m;
   ASSERT_EQ(m.init(v), "");
   State s = State::atRest(Eigen::Vector3d(0, 0, -0.3));
@@ -350,12 +345,7 @@ TEST(Model, QuadWithTwoStoppedExtraRotorsEqualsTheQuad) {
   for (const auto& [model, input] : {std::pair{MotorModel::FirstOrder, InputKind::Speed},
                                      std::pair{MotorModel::Pmsm, InputKind::Voltage}}) {
     Vehicle quad = rbtest::quadX(model, input);
-    for (int i = 0; i < kEffectCount; ++i) quad.effects.set(static_cast<Effect>(i), true);
-    quad.effects.set(Effect::Gimbal, false);
-    quad.effects.rate_damping_N_m_s = Eigen::Vector3d::Constant(0.01);
-    quad.effects.body_cda_m2 = Eigen::Vector3d::Constant(0.05);
-    quad.effects.rotor_drag_k_N_s2 = 1e-4;
-    quad.effects.flap_k_N_m_s2 = 1e-6;
+    rbtest::enableEveryFreeFlightEffect(&quad);
     Vehicle hexa = quad;
     hexa.n_rotors = 6;
     hexa.rotors[4] = {Eigen::Vector3d(0.0, 0.25, -0.02), 1};
@@ -368,13 +358,7 @@ TEST(Model, QuadWithTwoStoppedExtraRotorsEqualsTheQuad) {
     s.v_W() = Eigen::Vector3d(3, 1, 0.5);
     s.omega_B() = Eigen::Vector3d(4.0, -0.2, 0.1);  // some hubs climb, some descend
     Input u;
-    if (model == MotorModel::Pmsm) {
-      s.w().head(4) << 1500, 1450, 1420, 1480;
-      u.u.head(4) << 9.5, 9.0, 9.2, 9.4;
-    } else {
-      s.w().head(4) << 950, 900, 880, 920;
-      u.u.head(4) << 990, 900, 880, 920;
-    }
+    rbtest::spinQuadRotors(model, &s, &u);
     Terms tq, th;
     const State dq = derivativeAt(mq, s, u, &tq), dh = derivativeAt(mh, s, u, &th);
     EXPECT_LE((dq.x - dh.x).norm(), 1e-12 * dq.x.norm()) << toString(model);

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "rotorbench/maneuver.hpp"
+#include "rotorbench/model.hpp"
 #include "rotorbench/vehicle.hpp"
 
 namespace rbtest {
@@ -43,6 +44,29 @@ inline rb::Vehicle quadX(rb::MotorModel model = rb::MotorModel::Instant, rb::Inp
   v.controller.alt_kp = 1;
   v.controller.configured = true;
   return v;
+}
+
+/// Every free-flight effect on (all but the gimbal), with test coefficients for those whose
+/// preset default is zero, so that each contributes.
+inline void enableEveryFreeFlightEffect(rb::Vehicle* v) {
+  for (int i = 0; i < rb::kEffectCount; ++i) v->effects.set(static_cast<rb::Effect>(i), true);
+  v->effects.set(rb::Effect::Gimbal, false);
+  v->effects.rate_damping_N_m_s = Eigen::Vector3d::Constant(0.01);
+  v->effects.body_cda_m2 = Eigen::Vector3d::Constant(0.05);
+  v->effects.rotor_drag_k_N_s2 = 1e-4;
+  v->effects.flap_k_N_m_s2 = 1e-6;
+}
+
+/// Distinct rotor speeds of quadX's four rotors and inputs near them, for a speed-driven or a
+/// voltage-driven (PMSM) quadX: rotors 1-4 in state s and input u.
+inline void spinQuadRotors(rb::MotorModel model, rb::State* s, rb::Input* u) {
+  if (model == rb::MotorModel::Pmsm) {
+    s->w().head(4) << 1500, 1450, 1420, 1480;
+    u->u.head(4) << 9.5, 9.0, 9.2, 9.4;
+  } else {
+    s->w().head(4) << 950, 900, 880, 920;
+    u->u.head(4) << 990, 900, 880, 920;
+  }
 }
 
 /// A closed-loop maneuver with one step segment on `channel` (amplitude in SI).
