@@ -64,9 +64,11 @@ std::string AxialRotorModel::init(double kT_, double kQ_, double D, double p, do
   pitch_m = p;
   rho = rho_;
   disc_area_m2 = 0.25 * kPi * D * D;
+  two_rho_A = 2.0 * rho * disc_area_m2;
+  pitch_per_rad_m = p / (2.0 * kPi);
   if (!(D > 0.0)) return "propeller.diameter must be > 0 for the climb-inflow effect";
   if (!(p > 0.0)) return "propeller.pitch must be > 0 for the climb-inflow effect";
-  inflow_static = std::sqrt(kT / (2.0 * rho * disc_area_m2));
+  inflow_static = std::sqrt(kT / two_rho_A);
   const double margin = p / (2.0 * kPi) - inflow_static;
   // Static balance kT w^2 = K w (w p/2pi - v_i0) with v_i0 = inflow_static w.
   if (!(margin > 0.0))
@@ -79,7 +81,7 @@ std::string AxialRotorModel::init(double kT_, double kQ_, double D, double p, do
 namespace {
 // Induced velocity ratio r = v_i / v_h as a function of x = V_c / v_h and its slope dr/dx, on
 // the same branches as inducedVelocity_m_s.
-void inflowRatio(double x, double* r, double* dr) {
+inline void inflowRatio(double x, double* r, double* dr) {
   if (x >= 0.0) {
     const double q = std::sqrt(0.25 * x * x + 1.0);
     *r = -0.5 * x + q;
@@ -103,46 +105,46 @@ typename Expr::PlainObject where(const Eigen::ArrayBase<Cond>& c, const Eigen::A
 }
 
 // Climb branch (V_c >= 0) in closed form: T = K w (pw - u) and T = 2 rho A (u - V_c) u with
-// u = V_c + v_i, a quadratic in u. Returns T; *u_out = u.
+// u = V_c + v_i, a quadratic in u. Returns T; *Q_out = the drag torque. The induced part of the
+// torque, T u / w (inflowTorque), is K u (pw - u) here: the same without a division.
 template <class A>
-A climbThrust(const AxialRotorModel& m, const A& w, const A& Vc, A* u_out) {
+A climbThrust(const AxialRotorModel& m, const A& w, const A& Vc, A* Q_out) {
   using std::sqrt;
-  const A pw = (m.pitch_m / (2.0 * kPi)) * w;  // pitch speed [m/s]
-  const double a = 2.0 * m.rho * m.disc_area_m2;
+  const A pw = m.pitch_per_rad_m * w;  // pitch speed [m/s]
+  const double a = m.two_rho_A;
   const A Kw = m.K * w;
   const A b = Kw - a * Vc;
-  *u_out = (sqrt(b * b + 4.0 * a * Kw * pw) - b) / (2.0 * a);
-  return Kw * (pw - *u_out);
+  const A u = (sqrt(b * b + 4.0 * a * Kw * pw) - b) * (0.5 / a);
+  *Q_out = m.kQ * w * w + where(w > 1e-9, m.K * u * (pw - u) - m.kT * m.inflow_static * w * w, 0.0);
+  return Kw * (pw - u);
 }
 
 // Drag torque with inflow: the profile part kQ w^2 is unchanged, the induced part T (V_c + v_i)
 // / w replaces its static value kT w^2 v_i0 (v_i0 = inflow_static w); u = V_c + v_i.
-template <class A>
-A inflowTorque(const AxialRotorModel& m, const A& w, const A& T, const A& u) {
-  const A T_static = m.kT * w * w;
-  return m.kQ * w * w + where(w > 1e-9, (T * u - T_static * m.inflow_static * w) / w, 0.0);
+double inflowTorque(const AxialRotorModel& m, double w, double T, double u) {
+  return m.kQ * w * w + (w > 1e-9 ? T * u / w - m.kT * m.inflow_static * w * w : 0.0);
 }
 
 template <class A>
 A groundRatio(const A& h, double R) {
   const A hh = where(h > 0.5 * R, h, 0.5 * R);  // as fmax (NaN -> R/2) without the libm call
-  const A s = R / (4.0 * hh);
-  return 1.0 / (1.0 - s * s);
+  const A h4 = 4.0 * hh;  // 1 / (1 - (R / 4h)^2) with one division
+  return h4 * h4 / (h4 * h4 - R * R);
 }
 }  // namespace
 
 void AxialRotorModel::thrustTorque(double w, double Vc, double* T_out, double* Q_out) const {
-  double T, u;
   if (Vc >= 0.0) {
-    T = climbThrust(*this, w, Vc, &u);
+    *T_out = climbThrust(*this, w, Vc, Q_out);
   } else {
     // Descent (vortex ring, windmill): no closed form. Newton in the hover induced velocity
     // v_h = sqrt(T / 2 rho A) instead of T, so that an iteration needs no square root:
     // g(v_h) = a v_h^2 - K w (pw - Vc - v_h r(Vc / v_h)) = 0, increasing in v_h, with
     // g' = 2 a v_h + K w (r - x r') from v_i = v_h r(x), x = Vc / v_h.
-    const double pw = pitch_m / (2.0 * kPi) * w;
-    const double a = 2.0 * rho * disc_area_m2;
-    double vh = std::sqrt(std::fmax(kT * w * w, 1e-12) / a);
+    const double pw = pitch_per_rad_m * w;
+    const double a = two_rho_A;
+    // Start from the hover value sqrt(kT w^2 / a) = inflow_static |w| (from 1e-6 m/s at w = 0).
+    double vh = std::fmax(inflow_static * std::fabs(w), 1e-6);
     double r = 1.0, dr = 0.0;
     for (int it = 0; it < 20; ++it) {
       const double x = Vc / vh;
@@ -157,20 +159,16 @@ void AxialRotorModel::thrustTorque(double w, double Vc, double* T_out, double* Q
       if (done) break;
     }
     inflowRatio(Vc / vh, &r, &dr);
-    T = a * vh * vh;
-    u = Vc + vh * r;
+    *T_out = a * vh * vh;
+    *Q_out = inflowTorque(*this, w, *T_out, Vc + vh * r);
   }
-  *T_out = T;
-  *Q_out = inflowTorque(*this, w, T, u);
 }
 
 template <int N>
 void AxialRotorModel::thrustTorque(const Eigen::Array<double, N, 1>& w, const Eigen::Array<double, N, 1>& Vc,
                                    int n_scalar, Eigen::Array<double, N, 1>* T_out,
                                    Eigen::Array<double, N, 1>* Q_out) const {
-  Eigen::Array<double, N, 1> u;
-  *T_out = climbThrust(*this, w, Vc, &u);
-  *Q_out = inflowTorque(*this, w, *T_out, u);
+  *T_out = climbThrust(*this, w, Vc, Q_out);
   for (int i = 0; i < n_scalar; ++i)
     if (!(Vc[i] >= 0.0)) thrustTorque(w[i], Vc[i], &(*T_out)[i], &(*Q_out)[i]);
 }

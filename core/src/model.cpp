@@ -64,6 +64,8 @@ std::string Model::init(const Vehicle& vehicle) {
     const bool currents = pmsm_ && v_.motor.inductance_H > 0.0;  // i_q is a state only then
     const int w_end = State::kW + (v_.n_rotors <= 4 ? 4 : kMaxRotors);
     live_dim_ = currents ? (v_.n_rotors <= 4 ? State::kIq + 4 : State::kDim) : w_end;
+    lean_ = !any_rotor_effect_ && !gimbal_ && !v_.effects.on(Effect::BodyDrag) && !v_.battery.enabled &&
+            !currents && diagonal_inertia_ && (v_.n_rotors == 4 || v_.n_rotors == kMaxRotors);
   }
   for (int i = 0; i < v_.n_rotors; ++i) {
     mask_[i] = 1.0;
@@ -146,11 +148,16 @@ void Model::project(State* x, const Input& u) const {
 
 void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms) const {
   // Quads and smaller take 4-wide rotor arrays: half the arithmetic of all kMaxRotors slots.
-  if (v_.n_rotors <= 4) derivativeN<4>(s, in, sd, terms);
-  else derivativeN<kMaxRotors>(s, in, sd, terms);
+  if (v_.n_rotors <= 4) {
+    if (lean_) derivativeN<4, true>(s, in, sd, terms);
+    else derivativeN<4, false>(s, in, sd, terms);
+  } else {
+    if (lean_) derivativeN<kMaxRotors, true>(s, in, sd, terms);
+    else derivativeN<kMaxRotors, false>(s, in, sd, terms);
+  }
 }
 
-template <int N>
+template <int N, bool kLean>
 void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms) const {
   // Hot path: runtime flags were resolved in init(); the always-on terms (thrust, rotor torque,
   // gyroscopic, rotor acceleration) are accumulated as scalars since their directions are fixed
@@ -158,13 +165,18 @@ void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms
   const EffectParams& e = v_.effects;
   const MotorParams& mp = v_.motor;
   const int n = v_.n_rotors;
+  // The switches kLean fixes (false when it holds, as init() checked; tested:
+  // Model.LeanPathEqualsTheGeneralPath). Constants then, so their blocks compile away.
+  const bool any_rotor_effect = !kLean && any_rotor_effect_, gimbal = !kLean && gimbal_;
+  const bool body_drag = !kLean && e.on(Effect::BodyDrag), battery = !kLean && v_.battery.enabled;
+  const bool inductive = !kLean && mp.inductance_H > 0.0, diagonal_inertia = kLean || diagonal_inertia_;
   const Quat4 q_WB = s.q_WB();
   const Eigen::Matrix3d R_WB = quatToRotation(q_WB);
   const Eigen::Vector3d omega_B = s.omega_B();
   // Air-relative velocity in body axes (still air). On the gimbal the body does not translate.
-  const bool airspeed_used = any_rotor_effect_ || e.on(Effect::BodyDrag);
-  const Eigen::Vector3d v_B = (gimbal_ || !airspeed_used) ? Eigen::Vector3d::Zero()
-                                                          : Eigen::Vector3d(R_WB.transpose() * s.v_W());
+  const bool airspeed_used = any_rotor_effect || body_drag;
+  const Eigen::Vector3d v_B = (gimbal || !airspeed_used) ? Eigen::Vector3d::Zero()
+                                                         : Eigen::Vector3d(R_WB.transpose() * s.v_W());
   const double kQ = v_.prop.kQ_N_m_s2, J_r = v_.prop.rotor_inertia_kg_m2;
 
   // --- Stage 1: rotor aerodynamics from the rotor speeds ---
@@ -174,9 +186,10 @@ void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms
   using Arr = Eigen::Array<double, N, 1>;
   const Arr mask = mask_.head<N>(), kT_i = kT_i_.head<N>(), x_i = x_i_.head<N>(), y_i = y_i_.head<N>(),
             spin_i = spin_i_.head<N>();
-  const Arr u = (mask > 0.0).select(in.u.head<N>(), 0.0);  // not u * mask: junk (NaN) past n_rotors stays out
+  // Not u * mask: junk (NaN) past n_rotors stays out. With kLean every slot is a rotor.
+  const Arr u = kLean ? Arr(in.u.head<N>()) : Arr((mask > 0.0).select(in.u.head<N>(), 0.0));
   const Arr w_cmd = pmsm_ ? Arr(Arr::Zero()) : commandedSpeedsOf(u, mask);
-  const Arr w_i = instant_ ? w_cmd : Arr(s.w().head<N>().array() * mask);
+  const Arr w_i = instant_ ? w_cmd : kLean ? Arr(s.w().head<N>().array()) : Arr(s.w().head<N>().array() * mask);
   const Arr w_abs_w = w_i * w_i.abs();  // signed w^2: a reversed rotor pushes the other way
   const Arr T0_i = kT_i * w_abs_w;      // static thrust kT w^2 (000 eq. 1.6)
   Arr T_i = T0_i;
@@ -192,7 +205,7 @@ void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms
   const double thrust_Fz = thrust.F_B_N[2], thrust_tx = thrust.tau_B_N_m[0], thrust_ty = thrust.tau_B_N_m[1];
   Wrench inflow, ground, rotor_drag;
   Eigen::Vector3d tau_flap = Eigen::Vector3d::Zero();
-  if (any_rotor_effect_) {
+  if (any_rotor_effect) {
     // Hub air velocities v_B + omega_B x r_i of all slots at once (zero geometry past n_rotors).
     const Arr z_i = z_i_.head<N>();
     const Arr vx = v_B[0] + (omega_B[1] * z_i - omega_B[2] * y_i);
@@ -234,9 +247,8 @@ void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms
              di_dt = Arr::Zero();
   double battery_V = 0.0, battery_A = 0.0;
   if (pmsm_) {
-    const bool duty = mp.input == InputKind::Duty;
-    const bool bat = v_.battery.enabled;
-    const bool inductive = mp.inductance_H > 0.0;
+    const bool duty = battery && mp.input == InputKind::Duty;  // init(): duty needs the battery
+    const bool bat = battery;
     double Vbus = bat ? batteryOpenCircuit_V(v_.battery, s.charge_C()) : 0.0;
     // Duty inputs couple the pack voltage and the motor currents; a few fixed-point passes
     // converge since R_int is small against the motors' back-EMF impedance.
@@ -274,22 +286,22 @@ void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms
     tau_damping = rateDampingTorque_B(omega_B, e.rate_damping_N_m_s);
     tau_B += tau_damping;
   }
-  if (e.on(Effect::BodyDrag)) {
+  if (body_drag) {
     F_drag = bodyDragForce_B(v_B, e.body_cda_m2, v_.air_density_kg_m3);
     F_B += F_drag;
   }
-  if (gimbal_) {
+  if (gimbal) {
     tau_friction = gimbalFrictionTorque_B(omega_B, e.gimbal_viscous_N_m_s, e.gimbal_coulomb_N_m);
     tau_B += tau_friction;
   }
-  if (any_rotor_effect_) {
+  if (any_rotor_effect) {
     F_B += inflow.F_B_N + ground.F_B_N + rotor_drag.F_B_N;
     tau_B += inflow.tau_B_N_m + ground.tau_B_N_m + rotor_drag.tau_B_N_m + tau_flap;
   }
 
   // --- Stage 4: Newton-Euler ---
   sd->x[State::kUnused0] = sd->x[State::kUnused1] = 0.0;
-  if (gimbal_) {
+  if (gimbal) {
     sd->p_W().setZero();
     sd->v_W().setZero();
   } else {
@@ -301,7 +313,7 @@ void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms
     sd->v_W()[2] += kGravity_m_s2;  // NED: gravity along +z_W
   }
   sd->q_WB() = quatDerivative(q_WB, omega_B);
-  if (diagonal_inertia_) {
+  if (diagonal_inertia) {
     // Principal axes (most presets): the same products without the zero off-diagonal terms.
     sd->omega_B() = J_inv_.diagonal().cwiseProduct(tau_B - omega_B.cross(J_eff_.diagonal().cwiseProduct(omega_B)));
   } else {
@@ -354,7 +366,9 @@ void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms
   }
 }
 
-template void Model::derivativeN<4>(const State&, const Input&, State*, Terms*) const;
-template void Model::derivativeN<kMaxRotors>(const State&, const Input&, State*, Terms*) const;
+template void Model::derivativeN<4, false>(const State&, const Input&, State*, Terms*) const;
+template void Model::derivativeN<4, true>(const State&, const Input&, State*, Terms*) const;
+template void Model::derivativeN<kMaxRotors, false>(const State&, const Input&, State*, Terms*) const;
+template void Model::derivativeN<kMaxRotors, true>(const State&, const Input&, State*, Terms*) const;
 
 }  // namespace rb

@@ -68,6 +68,8 @@ struct AxialRotorModel {
   double rho = kAirDensity_kg_m3;
   double K = 0.0;         ///< blade-element lift constant [N s^2/m] (derived)
   double inflow_static = 0.0;  ///< v_i / w in hover, sqrt(kT / (2 rho A)) [m/rad]
+  double two_rho_A = 0.0;      ///< 2 rho A [kg/m] (derived): momentum theory T = 2 rho A (V_c + v_i) v_i
+  double pitch_per_rad_m = 0.0;  ///< p / 2pi [m/rad] (derived): pitch speed per rad/s
   /// Build from static coefficients and geometry; returns "" or the reason it is inconsistent.
   std::string init(double kT_, double kQ_, double diameter_m, double pitch_m_, double rho_);
   /// Thrust [N] and drag torque [N m] at rotor speed w [rad/s] and axial velocity V_c [m/s].

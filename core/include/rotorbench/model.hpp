@@ -98,6 +98,10 @@ class Model {
   /// derivative at every state: rotor slots past n_rotors when n_rotors <= 4 (the derivative
   /// writes exact zeros there), PMSM currents without inductance (algebraic), padding.
   int liveStateDim() const { return live_dim_; }
+  /// Whether derivative() takes the lean path: none of the optional blocks on (rotor
+  /// aerodynamic effects, body drag, gimbal, battery, motor inductance), principal-axis inertia
+  /// and 4 or kMaxRotors rotors. It computes the same derivative with fewer operations.
+  bool leanPath() const { return lean_; }
 
   /// Effective inertia (body plus gimbal rings when that effect is on) [kg m^2].
   const Eigen::Matrix3d& inertia() const { return J_eff_; }
@@ -123,7 +127,9 @@ class Model {
 
  private:
   // derivative() on the first N rotor slots (N = 4 for quads and smaller, else kMaxRotors).
-  template <int N>
+  // kLean: leanPath() with exactly N rotors; the same body is compiled with those switches
+  // fixed, so the compiler drops their blocks and the masking of unused slots.
+  template <int N, bool kLean>
   void derivativeN(const State& x, const Input& u, State* xdot, Terms* terms) const;
   template <class A>
   A commandedSpeedsOf(const A& u, const A& mask) const;
@@ -149,6 +155,7 @@ class Model {
   double inv_tau_up_ = 0.0, inv_tau_down_ = 0.0;  ///< first-order lag 1/tau [1/s]
   int live_dim_ = State::kDim;
   bool diagonal_inertia_ = false;  ///< J_eff_ (and so J_inv_) without products of inertia
+  bool lean_ = false;              ///< derivativeN<N, true> applies (see there)
 };
 
 }  // namespace rb
