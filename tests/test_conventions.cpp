@@ -47,6 +47,18 @@ TEST(Conventions, SignsOfEulerAnglesInNedFrd) {
   EXPECT_GT((R_yaw * Eigen::Vector3d::UnitX())[1], 0.0);
 }
 
+TEST(Conventions, BodyZInWorldIsTheThirdColumnOfR) {
+  // Pitch up by theta: the body z axis (down) leans forward, z_B = (sin theta, 0, cos theta)_W.
+  const double th = 0.3;
+  const Eigen::Vector3d z_pitch = bodyZInWorld(euler321ToQuat(Eigen::Vector3d(0, th, 0)));
+  EXPECT_NEAR((z_pitch - Eigen::Vector3d(std::sin(th), 0, std::cos(th))).norm(), 0.0, 1e-15);
+  for (const Eigen::Vector3d e : {Eigen::Vector3d(0.3, -0.2, 1.0), Eigen::Vector3d(-2.5, 1.4, -3.0),
+                                  Eigen::Vector3d(0.1, 1.5707, 0.2)}) {
+    const Quat4 q = euler321ToQuat(e);
+    EXPECT_EQ(bodyZInWorld(q), quatToRotation(q).col(2));  // the same products
+  }
+}
+
 TEST(Conventions, HamiltonProductAndKinematics) {
   const Quat4 qx = euler321ToQuat(Eigen::Vector3d(0.5, 0, 0));
   const Quat4 qz = euler321ToQuat(Eigen::Vector3d(0, 0, 0.7));

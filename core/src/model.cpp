@@ -171,7 +171,10 @@ void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms
   const bool body_drag = !kLean && e.on(Effect::BodyDrag), battery = !kLean && v_.battery.enabled;
   const bool inductive = !kLean && mp.inductance_H > 0.0, diagonal_inertia = kLean || diagonal_inertia_;
   const Quat4 q_WB = s.q_WB();
-  const Eigen::Matrix3d R_WB = quatToRotation(q_WB);
+  // The lean path needs only R_WB's third column (z_B in W: thrust direction); the rest of the
+  // matrix only with the drag or ground terms, and in Terms.
+  const Eigen::Matrix3d R_WB = kLean ? Eigen::Matrix3d(Eigen::Matrix3d::Zero()) : quatToRotation(q_WB);
+  const Eigen::Vector3d z_B_W = kLean ? bodyZInWorld(q_WB) : Eigen::Vector3d(R_WB.col(2));
   const Eigen::Vector3d omega_B = s.omega_B();
   // Air-relative velocity in body axes (still air). On the gimbal the body does not translate.
   const bool airspeed_used = any_rotor_effect || body_drag;
@@ -194,20 +197,14 @@ void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms
   const Arr T0_i = kT_i * w_abs_w;      // static thrust kT w^2 (000 eq. 1.6)
   Arr T_i = T0_i;
   Arr Q_i = kQ * w_abs_w;               // static drag torque kQ w^2
-  // Force and moment of per-rotor thrusts T along -z_B at the hubs: sum of thrustWrench(r_i, T_i).
-  const auto thrustSum = [&x_i, &y_i](const Arr& T) {
-    Wrench w;
-    w.F_B_N = Eigen::Vector3d(0.0, 0.0, -T.sum());
-    w.tau_B_N_m = Eigen::Vector3d(-(y_i * T).sum(), (x_i * T).sum(), 0.0);
-    return w;
-  };
-  const Wrench thrust = thrustSum(T0_i);  // static thrust and its moments
-  const double thrust_Fz = thrust.F_B_N[2], thrust_tx = thrust.tau_B_N_m[0], thrust_ty = thrust.tau_B_N_m[1];
-  Wrench inflow, ground, rotor_drag;
-  Eigen::Vector3d tau_flap = Eigen::Vector3d::Zero();
+  // What the rotor effects add per rotor: thrust changes (along -z_B) from climb inflow and
+  // ground effect, the in-plane rotor drag force (Fx, Fy) at the hub and the flapping moment
+  // (Mx, My). Summed once with the hub moments in stage 3; per term only for Terms.
+  Arr dT_inflow = Arr::Zero(), dT_ground = Arr::Zero(), Fx_i = Arr::Zero(), Fy_i = Arr::Zero(),
+      Mx_i = Arr::Zero(), My_i = Arr::Zero();
+  const Arr z_i = z_i_.head<N>();
   if (any_rotor_effect) {
     // Hub air velocities v_B + omega_B x r_i of all slots at once (zero geometry past n_rotors).
-    const Arr z_i = z_i_.head<N>();
     const Arr vx = v_B[0] + (omega_B[1] * z_i - omega_B[2] * y_i);
     const Arr vy = v_B[1] + (omega_B[2] * x_i - omega_B[0] * z_i);
     const Arr vz = v_B[2] + (omega_B[0] * y_i - omega_B[1] * x_i);
@@ -217,29 +214,25 @@ void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms
       aero_.thrustTorque<N>(w_i, -vz, n, &T_axial, &Q_axial);
       T_i = T_axial * thrust_scale_i_.head<N>();
       Q_i = Q_axial;
-      inflow = thrustSum(T_i - T0_i);
+      dT_inflow = T_i - T0_i;
     }
     if (ground_effect_) {
       // Rotor heights above the ground z_W = 0: the z_W row of p_W + R_WB r_B.
       const Arr h = -(s.p_W()[2] + (R_WB(2, 0) * x_i + R_WB(2, 1) * y_i + R_WB(2, 2) * z_i));
-      const Arr dT_ground = T_i * (groundEffectRatio<N>(h, rotor_radius_m_) - 1.0);
+      dT_ground = T_i * (groundEffectRatio<N>(h, rotor_radius_m_) - 1.0);
       T_i += dT_ground;
-      ground = thrustSum(dT_ground);
     }
     if (rotor_drag_) {
-      // rotorDragWrench and flappingTorque_B summed over the rotors: in-plane force -k w v_perp
-      // at each hub, its moment r x F = (-r_z F_y, r_z F_x, r_x F_y - r_y F_x), and the flapping
-      // moment k_f w (e_z x v_perp) = k_f w (-v_y, v_x, 0).
+      // rotorDragWrench and flappingTorque_B per rotor: in-plane force -k w v_perp at the hub and
+      // the flapping moment k_f w (e_z x v_perp) = k_f w (-v_y, v_x, 0).
       const Arr kw = e.rotor_drag_k_N_s2 * w_i, fw = e.flap_k_N_m_s2 * w_i;
-      const Arr Fx = -kw * vx, Fy = -kw * vy;
-      rotor_drag.F_B_N = Eigen::Vector3d(Fx.sum(), Fy.sum(), 0.0);
-      rotor_drag.tau_B_N_m =
-          Eigen::Vector3d(-(z_i * Fy).sum(), (z_i * Fx).sum(), (x_i * Fy - y_i * Fx).sum());
-      tau_flap = Eigen::Vector3d(-(fw * vy).sum(), (fw * vx).sum(), 0.0);
+      Fx_i = -kw * vx;
+      Fy_i = -kw * vy;
+      Mx_i = -fw * vy;
+      My_i = fw * vx;
     }
   }
-  // Spin axis n = -spin z_B: drag torque on the body -Q n = spin Q z_B; momentum J_r w n.
-  const double drag_tz = (spin_i * Q_i).sum();
+  // Spin axis n = -spin z_B: momentum J_r w n.
   const double h_z = -J_r * (spin_i * w_i).sum();
 
   // --- Stage 2: motors (and battery) ---
@@ -269,17 +262,30 @@ void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms
     // First-order lag (seed 001 §3.5) with the inverse time constants resolved in init().
     w_dot = (w_cmd - w_i) * (w_cmd >= w_i).select(inv_tau_up_, Arr::Constant(inv_tau_down_));
   }
-  // -J_r w_dot n = spin J_r w_dot z_B
-  const double accel_tz = e.on(Effect::RotorAccel) ? J_r * (spin_i * w_dot).sum() : 0.0;
-
   // --- Stage 3: body contributions ---
-  // The always-on terms as scalars (directions fixed in the body); the switchable ones are added
-  // only when on. -omega x (0, 0, h_z) = (-omega_y h_z, omega_x h_z, 0) is the gyroscopic torque.
+  // The rotors' force and moment summed once over the rotors. Thrust T along -z_B at hub r
+  // (thrustWrench), in-plane force F at the hub with moment r x F = (-r_z F_y, r_z F_x,
+  // r_x F_y - r_y F_x) (rotorDragWrench), flapping moment (M_x, M_y, 0); about the spin axis
+  // n = -spin z_B the drag torque -Q n = spin Q z_B and, when that effect is on, the reaction to
+  // rotor acceleration -J_r w_dot n = spin J_r w_dot z_B.
+  const bool accel = e.on(Effect::RotorAccel);
+  const Arr Qz_i = accel ? Arr(Q_i + J_r * w_dot) : Q_i;
+  // Every body force but gravity, which enters Newton's law in the world frame below.
+  Eigen::Vector3d F_B, tau_B;
+  if (any_rotor_effect) {
+    F_B = Eigen::Vector3d(Fx_i.sum(), Fy_i.sum(), -T_i.sum());
+    tau_B = Eigen::Vector3d((Mx_i - y_i * T_i - z_i * Fy_i).sum(), (My_i + x_i * T_i + z_i * Fx_i).sum(),
+                            (spin_i * Qz_i + x_i * Fy_i - y_i * Fx_i).sum());
+  } else {
+    F_B = Eigen::Vector3d(0.0, 0.0, -T_i.sum());
+    tau_B = Eigen::Vector3d(-(y_i * T_i).sum(), (x_i * T_i).sum(), (spin_i * Qz_i).sum());
+  }
+  // The switchable body terms, added only when on. -omega x (0, 0, h_z) = (-omega_y h_z,
+  // omega_x h_z, 0) is the gyroscopic torque.
   const bool gyro = e.on(Effect::Gyroscopic);
   const double gyro_tx = gyro ? -omega_B[1] * h_z : 0.0, gyro_ty = gyro ? omega_B[0] * h_z : 0.0;
-  // Every body force but gravity, which enters Newton's law in the world frame below.
-  Eigen::Vector3d F_B(0.0, 0.0, thrust_Fz);
-  Eigen::Vector3d tau_B(thrust_tx + gyro_tx, thrust_ty + gyro_ty, drag_tz + accel_tz);
+  tau_B[0] += gyro_tx;
+  tau_B[1] += gyro_ty;
   Eigen::Vector3d tau_damping = Eigen::Vector3d::Zero(), F_drag = Eigen::Vector3d::Zero(),
                   tau_friction = Eigen::Vector3d::Zero();
   if (e.on(Effect::RateDamping)) {
@@ -294,10 +300,6 @@ void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms
     tau_friction = gimbalFrictionTorque_B(omega_B, e.gimbal_viscous_N_m_s, e.gimbal_coulomb_N_m);
     tau_B += tau_friction;
   }
-  if (any_rotor_effect) {
-    F_B += inflow.F_B_N + ground.F_B_N + rotor_drag.F_B_N;
-    tau_B += inflow.tau_B_N_m + ground.tau_B_N_m + rotor_drag.tau_B_N_m + tau_flap;
-  }
 
   // --- Stage 4: Newton-Euler ---
   sd->x[State::kUnused0] = sd->x[State::kUnused1] = 0.0;
@@ -309,7 +311,7 @@ void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms
     // Without drag terms the body force is along z_B only, and R_WB F_B is R_WB's third column
     // times F_z (the same products without the zero ones).
     if (airspeed_used) sd->v_W() = R_WB * F_B * inv_mass_;
-    else sd->v_W() = R_WB.col(2) * F_B[2] * inv_mass_;
+    else sd->v_W() = z_B_W * F_B[2] * inv_mass_;
     sd->v_W()[2] += kGravity_m_s2;  // NED: gravity along +z_W
   }
   sd->q_WB() = quatDerivative(q_WB, omega_B);
@@ -335,18 +337,25 @@ void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms
       terms->wrench[static_cast<std::size_t>(t)].tau_B_N_m = tau;
     };
     const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
-    const Eigen::Vector3d F_gravity_B = v_.mass_kg * kGravity_m_s2 * R_WB.row(2).transpose();  // R_WB^T (0,0,g)
+    // R_WB^T (0, 0, m g); Terms are off the hot path, so the lean path recomputes R_WB here.
+    const Eigen::Vector3d F_gravity_B = v_.mass_kg * kGravity_m_s2 * quatToRotation(q_WB).row(2).transpose();
+    // The rotors' terms one by one (the hot path above sums them at once).
+    const auto thrustSum = [&x_i, &y_i](const Arr& T) {  // sum of thrustWrench(r_i, T_i)
+      return Wrench{Eigen::Vector3d(0.0, 0.0, -T.sum()), Eigen::Vector3d(-(y_i * T).sum(), (x_i * T).sum(), 0.0)};
+    };
     put(Term::Gravity, F_gravity_B, zero);
-    put(Term::Thrust, Eigen::Vector3d(0, 0, thrust_Fz), Eigen::Vector3d(thrust_tx, thrust_ty, 0));
-    put(Term::RotorTorque, zero, Eigen::Vector3d(0, 0, drag_tz));
+    const Wrench thrust = thrustSum(T0_i), inflow = thrustSum(dT_inflow), ground = thrustSum(dT_ground);
+    put(Term::Thrust, thrust.F_B_N, thrust.tau_B_N_m);
+    put(Term::RotorTorque, zero, Eigen::Vector3d(0, 0, (spin_i * Q_i).sum()));
     put(Term::ClimbInflow, inflow.F_B_N, inflow.tau_B_N_m);
     put(Term::GroundEffect, ground.F_B_N, ground.tau_B_N_m);
     put(Term::Gyroscopic, zero, Eigen::Vector3d(gyro_tx, gyro_ty, 0.0));
-    put(Term::RotorAccel, zero, Eigen::Vector3d(0, 0, accel_tz));
+    put(Term::RotorAccel, zero, Eigen::Vector3d(0, 0, accel ? J_r * (spin_i * w_dot).sum() : 0.0));
     put(Term::RateDamping, zero, tau_damping);
     put(Term::BodyDrag, F_drag, zero);
-    put(Term::RotorDrag, rotor_drag.F_B_N, rotor_drag.tau_B_N_m);
-    put(Term::BladeFlapping, zero, tau_flap);
+    put(Term::RotorDrag, Eigen::Vector3d(Fx_i.sum(), Fy_i.sum(), 0.0),
+        Eigen::Vector3d(-(z_i * Fy_i).sum(), (z_i * Fx_i).sum(), (x_i * Fy_i - y_i * Fx_i).sum()));
+    put(Term::BladeFlapping, zero, Eigen::Vector3d(Mx_i.sum(), My_i.sum(), 0.0));
     put(Term::GimbalFriction, zero, tau_friction);
     terms->thrust_N.setZero();
     terms->thrust_N.head<N>() = T_i;

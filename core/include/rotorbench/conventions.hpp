@@ -30,6 +30,12 @@ using Quat4 = Eigen::Vector4d;
 Quat4 quatMultiply(const Quat4& a, const Quat4& b);
 /// Rotation matrix R_WB of a unit quaternion q_WB (scalar first): v_W = R_WB v_B.
 Eigen::Matrix3d quatToRotation(const Quat4& q_WB);
+/// The body z axis in world axes, R_WB's third column, without the rest of the matrix. Inline:
+/// the model's lean hot path needs only this (thrust along -z_B).
+inline Eigen::Vector3d bodyZInWorld(const Quat4& q_WB) {
+  const double w = q_WB[0], x = q_WB[1], y = q_WB[2], z = q_WB[3];
+  return Eigen::Vector3d(2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y));
+}
 /// Quaternion (scalar first, w >= 0) of a rotation matrix R_WB.
 Quat4 rotationToQuat(const Eigen::Matrix3d& R_WB);
 /// Euler 3-2-1 (phi, theta, psi) [rad] of q_WB, thesis 000 eq. 1.1. theta in [-pi/2, pi/2].
