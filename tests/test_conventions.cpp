@@ -52,7 +52,7 @@ TEST(Conventions, BodyZInWorldIsTheThirdColumnOfR) {
   const double th = 0.3;
   const Eigen::Vector3d z_pitch = bodyZInWorld(euler321ToQuat(Eigen::Vector3d(0, th, 0)));
   EXPECT_NEAR((z_pitch - Eigen::Vector3d(std::sin(th), 0, std::cos(th))).norm(), 0.0, 1e-15);
-  for (const Eigen::Vector3d e : {Eigen::Vector3d(0.3, -0.2, 1.0), Eigen::Vector3d(-2.5, 1.4, -3.0),
+  for (const Eigen::Vector3d& e : {Eigen::Vector3d(0.3, -0.2, 1.0), Eigen::Vector3d(-2.5, 1.4, -3.0),
                                   Eigen::Vector3d(0.1, 1.5707, 0.2)}) {
     const Quat4 q = euler321ToQuat(e);
     EXPECT_EQ(bodyZInWorld(q), quatToRotation(q).col(2));  // the same products
