@@ -1,8 +1,12 @@
 // Speed of the model (Google Benchmark): ns per RK4 step at dt 1e-4 s, nominal and with every
-// effect on, and whole doublet runs per second. Real-time factor = 1e-4 s / (time per step).
+// effect on, and whole doublet runs. Real-time factor = 1e-4 s / (time per step), doublet runs
+// per second = 1 s / (time per run); derived from the times rather than reported as rate
+// counters, whose minimum over repetitions would be the slowest repetition's.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "rotorbench/integrators.hpp"
 #include "rotorbench/motor.hpp"
@@ -42,7 +46,6 @@ void stepBench(benchmark::State& st, bool all_effects, IntegratorKind k) {
     benchmark::DoNotOptimize(x.x.data());
     benchmark::ClobberMemory();
   }
-  st.counters["realtime_x"] = benchmark::Counter(1e-4 * double(st.iterations()), benchmark::Counter::kIsRate);
 }
 
 // The machine's floor for the nominal model: the same vehicle (four rotors, algebraic PMSM
@@ -125,7 +128,6 @@ void BM_Rk4StepMinimalReference(benchmark::State& st) {
     benchmark::DoNotOptimize(x.x.data());
     benchmark::ClobberMemory();
   }
-  st.counters["realtime_x"] = benchmark::Counter(1e-4 * double(st.iterations()), benchmark::Counter::kIsRate);
 }
 
 void BM_Rk4StepNominal(benchmark::State& st) { stepBench(st, false, IntegratorKind::Rk4); }
@@ -142,13 +144,17 @@ void BM_RollDoubletRun(benchmark::State& st) {
     }
     benchmark::DoNotOptimize(sim.state().x.data());
   }
-  st.counters["runs_per_s"] = benchmark::Counter(double(st.iterations()), benchmark::Counter::kIsRate);
 }
 }  // namespace
 
-BENCHMARK(BM_Rk4StepMinimalReference);
-BENCHMARK(BM_Rk4StepNominal);
-BENCHMARK(BM_Rk4StepAllEffects);
-BENCHMARK(BM_EulerStepNominal);
-BENCHMARK(BM_RollDoubletRun)->Unit(benchmark::kMillisecond);
+// The machine is shared: a neighbour's load slows single runs by up to 2x. Five repetitions
+// report their median (the typical time) and their minimum (the least disturbed one, the best
+// estimate of the code's own cost); compare cases within one run, as ratios.
+static double minimumOf(const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); }
+#define ROTORBENCH_BENCH(fn) BENCHMARK(fn)->Repetitions(5)->ReportAggregatesOnly(true)->ComputeStatistics("min", minimumOf)
+ROTORBENCH_BENCH(BM_Rk4StepMinimalReference);
+ROTORBENCH_BENCH(BM_Rk4StepNominal);
+ROTORBENCH_BENCH(BM_Rk4StepAllEffects);
+ROTORBENCH_BENCH(BM_EulerStepNominal);
+ROTORBENCH_BENCH(BM_RollDoubletRun)->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();
