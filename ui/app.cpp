@@ -21,9 +21,7 @@ std::string defaultSettingsDir() {
   if (const char* h = std::getenv("HOME"); h && *h) return std::string(h) + "/.config/rotorbench";
   return ".rotorbench";
 }
-}  // namespace
 
-namespace {
 // True when the five main panels and the status bar do not overlap (the default layout, or any tiling the user
 // made): then each pixel belongs to at most one of them and the clear can be their background.
 // Identify and Diagnosis float over the plots and keep their own opaque background.

@@ -159,9 +159,9 @@ void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms)
 
 template <int N, bool kLean>
 void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms) const {
-  // Hot path: runtime flags were resolved in init(); the always-on terms (thrust, rotor torque,
-  // gyroscopic, rotor acceleration) are accumulated as scalars since their directions are fixed
-  // in the body (thrust along -z_B, spin axes along +-z_B).
+  // Hot path: runtime flags were resolved in init(). The rotors' contributions are per-rotor
+  // arrays reduced once in stage 3 (thrust along -z_B and spin axes along +-z_B are fixed in the
+  // body); the named terms are formed one by one only when Terms are asked for.
   const EffectParams& e = v_.effects;
   const MotorParams& mp = v_.motor;
   const int n = v_.n_rotors;
@@ -241,15 +241,14 @@ void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms
   double battery_V = 0.0, battery_A = 0.0;
   if (pmsm_) {
     const bool duty = battery && mp.input == InputKind::Duty;  // init(): duty needs the battery
-    const bool bat = battery;
-    double Vbus = bat ? batteryOpenCircuit_V(v_.battery, s.charge_C()) : 0.0;
+    double Vbus = battery ? batteryOpenCircuit_V(v_.battery, s.charge_C()) : 0.0;
     // Duty inputs couple the pack voltage and the motor currents; a few fixed-point passes
     // converge since R_int is small against the motors' back-EMF impedance.
     const int passes = duty ? 3 : 1;
     for (int pass = 0; pass < passes; ++pass) {
       V_i = duty ? Arr(u * Vbus) : u;
       I_i = inductive ? Arr(s.i_q().head<N>().array() * mask) : pmsm_c_.current_A(V_i, w_i);
-      if (bat) {
+      if (battery) {
         const double P = pmsm_c_.power_W(I_i, w_i).sum();
         battery_V = batteryTerminal_V(v_.battery, s.charge_C(), P);
         battery_A = P / battery_V;
