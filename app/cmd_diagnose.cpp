@@ -43,15 +43,7 @@ int runDiagnose() {
   for (const rb::diag::SliceGap& s : r.worst_windows) std::printf("  %s (rmse %.3g)", s.label.c_str(), s.rmse);
   std::printf("\n\nwhich: candidates, best first (share of the held-out gap above the noise floor closed, all\n"
               "channels; RMSE change of the dominant channel)\n");
-  for (const rb::diag::CandidateResult& c : r.ranked) {
-    std::printf("  %-16s %-17s %5s  %+7.1f %%  %s\n", c.name.c_str(), rb::diag::toString(c.verdict),
-                std::isfinite(c.heldout_closed_pct) ? (std::to_string(std::lround(c.heldout_closed_pct)) + "%").c_str() : "-",
-                -c.heldout_reduction_pct, c.reason.c_str());
-    for (const rb::diag::ParamEstimate& p : c.params)
-      std::printf("      %-16s %12.5g  (95 %% CI %.4g .. %.4g, nominal %.4g) %s%s\n", p.name.c_str(), p.value, p.ci_lo, p.ci_hi,
-                  p.nominal, p.unit.c_str(), p.at_bound ? "  AT BOUND" : "");
-    for (const std::string& k : c.correlated) std::printf("      correlated: %s\n", k.c_str());
-  }
+  for (const std::string& line : rb::diag::rankedCandidatesText(r.ranked, "  ")) std::printf("%s\n", line.c_str());
   std::printf("\nhow far (held-out, with %s):\n", r.combination.empty() ? "no addition" : "the combination");
   for (const rb::diag::ChannelGap& c : r.combined)
     std::printf("  %-6s rmse %10.4g -> %10.4g  (%s of the gap above the noise floor closed)\n", c.channel.c_str(),

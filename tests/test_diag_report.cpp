@@ -526,6 +526,26 @@ std::string svgById(const std::string& html, const std::string& id) {
   return at == std::string::npos ? "" : html.substr(at, html.find("</svg>", at) - at);
 }
 
+TEST(DiagText, RankedCandidatesGiveOneLineEachWithTheirParametersIntervalsAndCorrelations) {
+  DiagnosisResult r = sampleResult();
+  r.ranked[3].heldout_closed_pct = kNaN;  // no finite share: printed as "-"
+  const std::vector<std::string> lines = rankedCandidatesText(r.ranked, "  ");
+  // Four candidates, one parameter each but kT_scale, one correlation (inertia_x).
+  ASSERT_EQ(lines.size(), 4u + 3u + 1u);
+  for (const std::string& l : lines) EXPECT_EQ(l.rfind("  ", 0), 0u) << l;
+  EXPECT_NE(lines[0].find("rotor_drag"), std::string::npos);
+  EXPECT_NE(lines[0].find(toString(Verdict::Supported)), std::string::npos);
+  EXPECT_NE(lines[1].find("k_drag"), std::string::npos);
+  EXPECT_NE(lines[1].find("95 % CI 0.0101 .. 0.0145"), std::string::npos) << lines[1];
+  EXPECT_EQ(lines[1].find("AT BOUND"), std::string::npos);
+  EXPECT_NE(lines[4].find("correlated: inertia_x_scale ~ time_offset"), std::string::npos) << lines[4];
+  EXPECT_NE(lines[5].find("ground_effect"), std::string::npos);
+  EXPECT_NE(lines[5].find("fly within one rotor diameter"), std::string::npos);  // the reason
+  EXPECT_NE(lines[6].find("AT BOUND"), std::string::npos) << lines[6];
+  EXPECT_NE(lines[7].find("kT_scale"), std::string::npos);
+  EXPECT_NE(lines[7].find("    - "), std::string::npos) << lines[7];
+}
+
 TEST(DiagHtml, IsSelfContainedAndBalanced) {
   const std::string h = diagnosisHtml(sampleResult());
   EXPECT_EQ(h.rfind("<!DOCTYPE html>", 0), 0u);

@@ -10,6 +10,7 @@
 #include <random>
 
 #include "rotorbench/diag_candidates.hpp"
+#include "rotorbench/diag_report.hpp"
 #include "rotorbench/diagnose.hpp"
 #include "rotorbench/log_csv.hpp"
 #include "rotorbench/log_import.hpp"
@@ -243,17 +244,7 @@ BenchResult runDiagnoseBench(const BenchOptions& o) {
                       g.before.noise_floor, g.before.rmse_zero);
         o.progress(b);
       }
-      for (const CandidateResult& cr : r.ranked) {
-        char b[512];
-        std::snprintf(b, sizeof b, "    %-14s %-17s %+7.1f %%  %s", cr.name.c_str(), toString(cr.verdict),
-                      -cr.heldout_reduction_pct, cr.reason.c_str());
-        o.progress(b);
-        for (const ParamEstimate& pe : cr.params) {
-          std::snprintf(b, sizeof b, "        %-16s %12.5g +- %.3g (nominal %.4g) %s%s", pe.name.c_str(), pe.value, pe.sigma,
-                        pe.nominal, pe.unit.c_str(), pe.at_bound ? " AT BOUND" : "");
-          o.progress(b);
-        }
-      }
+      for (const std::string& line : rankedCandidatesText(r.ranked, "    ")) o.progress(line);
     }
     if (o.progress) o.progress(c.name + ": named " + (c.got.empty() ? "(none)" : c.got) + (c.correct ? " (ok)" : " (WRONG)"));
     br.cases.push_back(c);

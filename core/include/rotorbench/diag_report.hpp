@@ -55,6 +55,13 @@ namespace rb::diag {
 /// shortest text that reads back to the same double.
 std::string diagnosisJson(const DiagnosisResult& r);
 
+/// The ranking as plain text, one line per candidate (name, verdict, share of the held-out gap
+/// above the noise floor closed, change of the dominant channel's RMSE, reason), each followed
+/// by its parameters (estimate, 95 % interval, nominal, unit, AT BOUND) and correlated
+/// parameters. Every line starts with `indent`. Used by `rotorbench diagnose` and the
+/// diagnosis bench's --verbose output.
+std::vector<std::string> rankedCandidatesText(const std::vector<CandidateResult>& ranked, const std::string& indent);
+
 /// One self-contained HTML page: the answer (summary, top effect or "no candidate explains the
 /// gap"); the nominal held-out gap per channel beside the zero and mean baselines and the noise
 /// floor; the ranking as a waterfall (one bar per candidate with a finite held-out reduction,
