@@ -529,6 +529,7 @@ std::string svgById(const std::string& html, const std::string& id) {
 TEST(DiagText, RankedCandidatesGiveOneLineEachWithTheirParametersIntervalsAndCorrelations) {
   DiagnosisResult r = sampleResult();
   r.ranked[3].heldout_closed_pct = kNaN;  // no finite share: printed as "-"
+  r.ranked[2].reason += std::string(600, '.') + "end";  // long reasons are not cut
   const std::vector<std::string> lines = rankedCandidatesText(r.ranked, "  ");
   // Four candidates, one parameter each but kT_scale, one correlation (inertia_x).
   ASSERT_EQ(lines.size(), 4u + 3u + 1u);
@@ -541,6 +542,7 @@ TEST(DiagText, RankedCandidatesGiveOneLineEachWithTheirParametersIntervalsAndCor
   EXPECT_NE(lines[4].find("correlated: inertia_x_scale ~ time_offset"), std::string::npos) << lines[4];
   EXPECT_NE(lines[5].find("ground_effect"), std::string::npos);
   EXPECT_NE(lines[5].find("fly within one rotor diameter"), std::string::npos);  // the reason
+  EXPECT_EQ(lines[5].substr(lines[5].size() - 4), ".end");
   EXPECT_NE(lines[6].find("AT BOUND"), std::string::npos) << lines[6];
   EXPECT_NE(lines[7].find("kT_scale"), std::string::npos);
   EXPECT_NE(lines[7].find("    - "), std::string::npos) << lines[7];

@@ -879,17 +879,17 @@ void writeReport(const DiagnosisResult& r, const std::string& html_path, const s
 
 std::vector<std::string> rankedCandidatesText(const std::vector<CandidateResult>& ranked, const std::string& indent) {
   std::vector<std::string> lines;
-  char b[768];
+  char b[256];  // the fixed-width columns; names, reasons and units are appended
   for (const CandidateResult& c : ranked) {
     const std::string closed =
         std::isfinite(c.heldout_closed_pct) ? std::to_string(std::lround(c.heldout_closed_pct)) + "%" : "-";
-    std::snprintf(b, sizeof b, "%s%-16s %-17s %5s  %+7.1f %%  %s", indent.c_str(), c.name.c_str(), toString(c.verdict),
-                  closed.c_str(), -c.heldout_reduction_pct, c.reason.c_str());
-    lines.emplace_back(b);
+    std::snprintf(b, sizeof b, "%-16s %-17s %5s  %+7.1f %%  ", c.name.c_str(), toString(c.verdict), closed.c_str(),
+                  -c.heldout_reduction_pct);
+    lines.push_back(indent + b + c.reason);  // the reason appended, so no length cuts it
     for (const ParamEstimate& p : c.params) {
-      std::snprintf(b, sizeof b, "%s    %-16s %12.5g  (95 %% CI %.4g .. %.4g, nominal %.4g) %s%s", indent.c_str(),
-                    p.name.c_str(), p.value, p.ci_lo, p.ci_hi, p.nominal, p.unit.c_str(), p.at_bound ? "  AT BOUND" : "");
-      lines.emplace_back(b);
+      std::snprintf(b, sizeof b, "    %-16s %12.5g  (95 %% CI %.4g .. %.4g, nominal %.4g) ", p.name.c_str(), p.value,
+                    p.ci_lo, p.ci_hi, p.nominal);
+      lines.push_back(indent + b + p.unit + (p.at_bound ? "  AT BOUND" : ""));
     }
     for (const std::string& k : c.correlated) lines.push_back(indent + "    correlated: " + k);
   }
