@@ -12,22 +12,6 @@ Quat4 quatMultiply(const Quat4& a, const Quat4& b) {
                a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]);
 }
 
-Eigen::Matrix3d quatToRotation(const Quat4& q) {
-  const double w = q[0], x = q[1], y = q[2], z = q[3];
-  // Element by element, not the comma initialiser: this is on the model's hot path.
-  Eigen::Matrix3d R;
-  R(0, 0) = 1 - 2 * (y * y + z * z);
-  R(0, 1) = 2 * (x * y - w * z);
-  R(0, 2) = 2 * (x * z + w * y);
-  R(1, 0) = 2 * (x * y + w * z);
-  R(1, 1) = 1 - 2 * (x * x + z * z);
-  R(1, 2) = 2 * (y * z - w * x);
-  R(2, 0) = 2 * (x * z - w * y);
-  R(2, 1) = 2 * (y * z + w * x);
-  R(2, 2) = 1 - 2 * (x * x + y * y);
-  return R;
-}
-
 Quat4 rotationToQuat(const Eigen::Matrix3d& R) {
   const Eigen::Quaterniond e(R);  // Eigen's Quaterniond is Hamilton; coeffs stored x,y,z,w
   Quat4 q(e.w(), e.x(), e.y(), e.z());
@@ -51,12 +35,6 @@ Quat4 euler321ToQuat(const Eigen::Vector3d& e) {
   const double cs = std::cos(e[2] / 2), ss = std::sin(e[2] / 2);
   return Quat4(cp * ct * cs + sp * st * ss, sp * ct * cs - cp * st * ss,
                cp * st * cs + sp * ct * ss, cp * ct * ss - sp * st * cs);
-}
-
-Quat4 quatDerivative(const Quat4& q, const Eigen::Vector3d& w) {
-  // 0.5 q (x) (0, w), expanded (quatMultiply with a zero scalar part): on the model's hot path.
-  return Quat4(-0.5 * (q[1] * w[0] + q[2] * w[1] + q[3] * w[2]), 0.5 * (q[0] * w[0] + q[2] * w[2] - q[3] * w[1]),
-               0.5 * (q[0] * w[1] - q[1] * w[2] + q[3] * w[0]), 0.5 * (q[0] * w[2] + q[1] * w[1] - q[2] * w[0]));
 }
 
 Eigen::Matrix3d skew(const Eigen::Vector3d& a) {

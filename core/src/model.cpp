@@ -148,16 +148,22 @@ void Model::project(State* x, const Input& u) const {
 
 void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms) const {
   // Quads and smaller take 4-wide rotor arrays: half the arithmetic of all kMaxRotors slots.
-  if (v_.n_rotors <= 4) {
-    if (lean_) derivativeN<4, true>(s, in, sd, terms);
-    else derivativeN<4, false>(s, in, sd, terms);
+  // Terms: only the GUI, the logs and the diagnosis ask for them, never the step loop.
+  const bool quad = v_.n_rotors <= 4;
+  if (terms == nullptr) {
+    if (quad && lean_) derivativeN<4, true, false>(s, in, sd, nullptr);
+    else if (quad) derivativeN<4, false, false>(s, in, sd, nullptr);
+    else if (lean_) derivativeN<kMaxRotors, true, false>(s, in, sd, nullptr);
+    else derivativeN<kMaxRotors, false, false>(s, in, sd, nullptr);
   } else {
-    if (lean_) derivativeN<kMaxRotors, true>(s, in, sd, terms);
-    else derivativeN<kMaxRotors, false>(s, in, sd, terms);
+    if (quad && lean_) derivativeN<4, true, true>(s, in, sd, terms);
+    else if (quad) derivativeN<4, false, true>(s, in, sd, terms);
+    else if (lean_) derivativeN<kMaxRotors, true, true>(s, in, sd, terms);
+    else derivativeN<kMaxRotors, false, true>(s, in, sd, terms);
   }
 }
 
-template <int N, bool kLean>
+template <int N, bool kLean, bool kTerms>
 void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms) const {
   // Hot path: runtime flags were resolved in init(). The rotors' contributions are per-rotor
   // arrays reduced once in stage 3 (thrust along -z_B and spin axes along +-z_B are fixed in the
@@ -330,7 +336,7 @@ void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms
   }
   sd->charge_C() = battery_A;
 
-  if (terms) {
+  if constexpr (kTerms) {
     const auto put = [terms](Term t, const Eigen::Vector3d& F, const Eigen::Vector3d& tau) {
       terms->wrench[static_cast<std::size_t>(t)].F_B_N = F;
       terms->wrench[static_cast<std::size_t>(t)].tau_B_N_m = tau;
@@ -373,10 +379,5 @@ void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms
     terms->total.tau_B_N_m = tau_B;
   }
 }
-
-template void Model::derivativeN<4, false>(const State&, const Input&, State*, Terms*) const;
-template void Model::derivativeN<4, true>(const State&, const Input&, State*, Terms*) const;
-template void Model::derivativeN<kMaxRotors, false>(const State&, const Input&, State*, Terms*) const;
-template void Model::derivativeN<kMaxRotors, true>(const State&, const Input&, State*, Terms*) const;
 
 }  // namespace rb

@@ -29,7 +29,22 @@ using Quat4 = Eigen::Vector4d;
 /// Hamilton product a (x) b, both scalar first.
 Quat4 quatMultiply(const Quat4& a, const Quat4& b);
 /// Rotation matrix R_WB of a unit quaternion q_WB (scalar first): v_W = R_WB v_B.
-Eigen::Matrix3d quatToRotation(const Quat4& q_WB);
+inline Eigen::Matrix3d quatToRotation(const Quat4& q_WB) {
+  const Quat4& q = q_WB;
+  const double w = q[0], x = q[1], y = q[2], z = q[3];
+  // Element by element, not the comma initialiser: this is on the model's hot path.
+  Eigen::Matrix3d R;
+  R(0, 0) = 1 - 2 * (y * y + z * z);
+  R(0, 1) = 2 * (x * y - w * z);
+  R(0, 2) = 2 * (x * z + w * y);
+  R(1, 0) = 2 * (x * y + w * z);
+  R(1, 1) = 1 - 2 * (x * x + z * z);
+  R(1, 2) = 2 * (y * z - w * x);
+  R(2, 0) = 2 * (x * z - w * y);
+  R(2, 1) = 2 * (y * z + w * x);
+  R(2, 2) = 1 - 2 * (x * x + y * y);
+  return R;
+}
 /// The body z axis in world axes, R_WB's third column, without the rest of the matrix. Inline:
 /// the model's lean hot path needs only this (thrust along -z_B).
 inline Eigen::Vector3d bodyZInWorld(const Quat4& q_WB) {
@@ -43,7 +58,13 @@ Eigen::Vector3d quatToEuler321(const Quat4& q_WB);
 /// q_WB from Euler 3-2-1 (phi, theta, psi) [rad], thesis 000 eq. 1.1 (first line).
 Quat4 euler321ToQuat(const Eigen::Vector3d& phi_theta_psi_rad);
 /// Quaternion kinematics q_dot = 1/2 q (x) (0, omega_B) (thesis 000 eq. 1.5, second row).
-Quat4 quatDerivative(const Quat4& q_WB, const Eigen::Vector3d& omega_B_rad_s);
+inline Quat4 quatDerivative(const Quat4& q_WB, const Eigen::Vector3d& omega_B_rad_s) {
+  const Quat4& q = q_WB;
+  const Eigen::Vector3d& w = omega_B_rad_s;
+  // 0.5 q (x) (0, w), expanded (quatMultiply with a zero scalar part): on the model's hot path.
+  return Quat4(-0.5 * (q[1] * w[0] + q[2] * w[1] + q[3] * w[2]), 0.5 * (q[0] * w[0] + q[2] * w[2] - q[3] * w[1]),
+               0.5 * (q[0] * w[1] - q[1] * w[2] + q[3] * w[0]), 0.5 * (q[0] * w[2] + q[1] * w[1] - q[2] * w[0]));
+}
 /// Skew-symmetric cross-product matrix [a]x with [a]x b = a x b.
 Eigen::Matrix3d skew(const Eigen::Vector3d& a);
 

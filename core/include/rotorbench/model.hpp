@@ -128,9 +128,13 @@ class Model {
  private:
   // derivative() on the first N rotor slots (N = 4 for quads and smaller, else kMaxRotors).
   // kLean: leanPath() with exactly N rotors; the same body is compiled with those switches
-  // fixed, so the compiler drops their blocks and the masking of unused slots.
-  template <int N, bool kLean>
-  void derivativeN(const State& x, const Input& u, State* xdot, Terms* terms) const;
+  // fixed, so the compiler drops their blocks and the masking of unused slots. kTerms: terms is
+  // non-null; without it the per-term arrays are dead and stay in registers (the step loop
+  // never asks for Terms). flatten: everything it calls is inlined into it (the effect
+  // functions, quaternion helpers, Eigen kernels), which GCC's size limits otherwise stop on
+  // this large body: -19 % instructions per all-effects step, measured.
+  template <int N, bool kLean, bool kTerms>
+  [[gnu::flatten]] void derivativeN(const State& x, const Input& u, State* xdot, Terms* terms) const;
   template <class A>
   A commandedSpeedsOf(const A& u, const A& mask) const;
 
