@@ -1,6 +1,9 @@
 // Each effect's signature in isolation (effects.hpp).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "rotorbench/effects.hpp"
 
 using namespace rb;
@@ -111,6 +114,73 @@ TEST(Effects, BladeElementThrustFallsInClimbRisesInDescentAndMatchesStaticKt) {
   // Too small a pitch for the static coefficient is a parameter error, not a silent fit.
   AxialRotorModel bad;
   EXPECT_NE(bad.init(1.19e-4, 3.5e-6, 0.4572, 0.05, 1.225), "");
+}
+
+TEST(Effects, DescentSolvesBladeElementAndMomentumTogetherExceptInTheJumpAtTheWindmillJoin) {
+  // A dense sweep of descent rates, x = V_c / v_h0 from -6 to 0 in hover units, at several rotor
+  // speeds (a slow rotor in a fast descent included): the Newton root satisfies both theories.
+  // Where the vortex-ring fit (r = 1.026 at x = -2) and the windmill branch (r = 1) leave no
+  // root, a narrow band, thrust is taken at the jump, v_h = -V_c / 2, and stays continuous.
+  AxialRotorModel m;
+  ASSERT_EQ(m.init(1.19e-4, 3.5e-6, 0.4572, 0.23, 1.225), "");
+  for (double w : {1e-6, 1.0, 252.0, 900.0}) {
+    const double vh0 = m.inflow_static * w, dx = 1e-4;
+    int on_root = 0, in_jump = 0;
+    double T_prev = 0.0, largest_step = 0.0;
+    for (double x = -6.0; x < 0.0; x += dx) {
+      const double Vc = x * vh0;
+      double T, Q;
+      m.thrustTorque(w, Vc, &T, &Q);
+      ASSERT_TRUE(std::isfinite(T) && std::isfinite(Q) && T > 0.0) << w << " " << x;
+      const double vi = inducedVelocity_m_s(T, Vc, m.disc_area_m2, 1.225);
+      const double T_blade = m.K * w * (w * 0.23 / (2 * kPi) - Vc - vi);
+      if (std::fabs(T - T_blade) <= 1e-10 * T) {
+        ++on_root;
+      } else {
+        ++in_jump;
+        EXPECT_NEAR(T, m.two_rho_A * 0.25 * Vc * Vc, 1e-12 * T) << w << " " << x;
+        EXPECT_GT(x, -3.9);
+        EXPECT_LT(x, -3.7);
+      }
+      if (T_prev > 0.0) largest_step = std::max(largest_step, std::fabs(T - T_prev) / T);
+      T_prev = T;
+    }
+    EXPECT_LT(in_jump, 0.02 * (on_root + in_jump)) << w;
+    // Thrust changes by about 1.5e-4 per step of dx along the sweep; at the band's edges by
+    // at most 0.3 %, the fit's own mismatch at the join.
+    EXPECT_LT(largest_step, 3e-3) << w;
+  }
+}
+
+TEST(Effects, ReversedRotorIsTheMirrorImageOfAForwardOne) {
+  // A rotor turning backwards pushes the other way, and the axial velocity it feels along its
+  // own thrust direction is -V_c: T(-w, V_c) = -T(w, -V_c), Q likewise, joining the static
+  // kT w|w| and kQ w|w| at V_c = 0. (Before, a reversed rotor got positive thrust in climb.)
+  AxialRotorModel m;
+  ASSERT_EQ(m.init(1.19e-4, 3.5e-6, 0.4572, 0.23, 1.225), "");
+  for (double w : {30.0, 252.0, 600.0}) {
+    for (double Vc = -20.0; Vc <= 20.0; Vc += 0.7) {
+      double T_fwd, Q_fwd, T_rev, Q_rev;
+      m.thrustTorque(w, -Vc, &T_fwd, &Q_fwd);
+      m.thrustTorque(-w, Vc, &T_rev, &Q_rev);
+      EXPECT_EQ(T_rev, -T_fwd) << w << " " << Vc;
+      EXPECT_EQ(Q_rev, -Q_fwd) << w << " " << Vc;
+    }
+  }
+  double T, Q;
+  m.thrustTorque(-252.0, 0.0, &T, &Q);
+  EXPECT_NEAR(T, -1.19e-4 * 252 * 252, 1e-9);
+  EXPECT_NEAR(Q, -3.5e-6 * 252 * 252, 1e-9);
+  // All slots at once, one of them reversed, equal the scalar form slot by slot.
+  const Eigen::Array4d w4(252.0, -180.0, 300.0, 0.0), Vc4(1.5, 2.0, -3.0, -1.0);
+  Eigen::Array4d T4, Q4;
+  m.thrustTorque<4>(w4, Vc4, 3, &T4, &Q4);
+  for (int i = 0; i < 4; ++i) {
+    m.thrustTorque(w4[i], Vc4[i], &T, &Q);
+    EXPECT_EQ(T4[i], T) << i;
+    EXPECT_EQ(Q4[i], Q) << i;
+  }
+  EXPECT_LT(T4[1], 0.0);
 }
 
 TEST(Effects, GroundEffectCheesemanBennett) {

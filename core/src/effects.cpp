@@ -105,8 +105,9 @@ typename Expr::PlainObject where(const Eigen::ArrayBase<Cond>& c, const Eigen::A
 }
 
 // Climb branch (V_c >= 0) in closed form: T = K w (pw - u) and T = 2 rho A (u - V_c) u with
-// u = V_c + v_i, a quadratic in u. Returns T; *Q_out = the drag torque. The induced part of the
-// torque, T u / w (inflowTorque), is K u (pw - u) here: the same without a division.
+// u = V_c + v_i, a quadratic in u. Returns T; *Q_out = the drag torque: the profile part kQ w^2
+// unchanged, the induced part T u / w = K u (pw - u) (no division) replacing its static value
+// kT w^2 v_i0 (v_i0 = inflow_static w).
 template <class A>
 A climbThrust(const AxialRotorModel& m, const A& w, const A& Vc, A* Q_out) {
   using std::sqrt;
@@ -119,58 +120,84 @@ A climbThrust(const AxialRotorModel& m, const A& w, const A& Vc, A* Q_out) {
   return Kw * (pw - u);
 }
 
-// Drag torque with inflow: the profile part kQ w^2 is unchanged, the induced part T (V_c + v_i)
-// / w replaces its static value kT w^2 v_i0 (v_i0 = inflow_static w); u = V_c + v_i.
-double inflowTorque(const AxialRotorModel& m, double w, double T, double u) {
-  return m.kQ * w * w + (w > 1e-9 ? T * u / w - m.kT * m.inflow_static * w * w : 0.0);
-}
-
 template <class A>
 A groundRatio(const A& h, double R) {
   const A hh = where(h > 0.5 * R, h, 0.5 * R);  // as fmax (NaN -> R/2) without the libm call
   const A h4 = 4.0 * hh;  // 1 / (1 - (R / 4h)^2) with one division
   return h4 * h4 / (h4 * h4 - R * R);
 }
+
+// Descent (V_c < 0, vortex ring or windmill state) of a rotor at w >= 0: no closed form. Newton
+// in y = 1 / v_h, the inverse of the hover induced velocity v_h = sqrt(T / 2 rho A): with
+// v_i = v_h r(x), x = V_c / v_h = V_c y, the balance a v_h^2 = K w (pw - V_c - v_i) times y^2 is
+//   G(y) = a - c y^2 + K w y r(V_c y) = 0,   c = K w (pw - V_c),
+//   G'(y) = -2 c y + K w (r + x r'),
+// so that an iteration needs one division and no square root (in v_h it would need two).
+double descentThrust(const AxialRotorModel& m, double w, double Vc, double* Q_out) {
+  const double pw = m.pitch_per_rad_m * w;
+  const double Kw = m.K * w, c = Kw * (pw - Vc);
+  if (!(Kw > 0.0)) {  // a stopped rotor: no thrust, and G' = 0
+    *Q_out = 0.0;
+    return 0.0;
+  }
+  // Start from the hover value v_h = sqrt(kT w^2 / a) = inflow_static w, or in a fast descent
+  // (K w (-V_c) above kT w^2, the hover thrust) from a v_h^2 = K w (-V_c): the balance without
+  // the pitch speed and v_i, near the root where V_c dominates both (windmill state, and a
+  // rotor turning slowly in a descent, whose v_h is orders of magnitude below the hover value).
+  const double T_descent = Kw * -Vc;
+  double y = T_descent > m.kT * w * w ? std::sqrt(m.two_rho_A / T_descent) : 1.0 / (m.inflow_static * w);
+  double r = 1.0, dr = 0.0;
+  bool converged = false;
+  for (int it = 0; it < 30 && !converged; ++it) {
+    const double x = Vc * y;
+    inflowRatio(x, &r, &dr);
+    const double G = m.two_rho_A - c * y * y + Kw * y * r;
+    const double Gp = -2.0 * c * y + Kw * (r + x * dr);
+    double y_next = y - G / Gp;
+    if (!(y_next > 0.0)) y_next = 2.0 * y;  // stay on the physical branch (v_h halves)
+    // Relative change of v_h (and of T = a v_h^2) below 1e-13.
+    converged = std::fabs(y_next - y) <= 1e-13 * y_next;
+    y = y_next;
+  }
+  if (!converged) {
+    // No root: V_c lies in the narrow band (about x = -3.74 .. -3.83 in hover units) where the
+    // balance jumps over zero at x = -2, the join of the vortex-ring fit (r = 1.026 there) and
+    // the windmill branch (r = 1). Take the jump, v_h = -V_c / 2: T = a v_h^2 then joins the
+    // roots on both sides of the band, and the induced torque is T u / w with the windmill u.
+    const double vh = -0.5 * Vc, T = m.two_rho_A * vh * vh, u = Vc + vh;
+    *Q_out = m.kQ * w * w + (w > 1e-9 ? T * u / w - m.kT * m.inflow_static * w * w : 0.0);
+    return T;
+  }
+  inflowRatio(Vc * y, &r, &dr);
+  // u = V_c + v_i. Thrust and induced torque from the blade-element side, as in climbThrust (at
+  // the root T equals a v_h^2).
+  const double u = Vc + r / y;
+  *Q_out = m.kQ * w * w + (w > 1e-9 ? m.K * u * (pw - u) - m.kT * m.inflow_static * w * w : 0.0);
+  return Kw * (pw - u);
+}
 }  // namespace
 
+// A reversed rotor (w < 0) is the mirror image of a forward one: its thrust and torque change
+// sign, and the axial velocity that matters is the one along its own thrust direction, -V_c.
+// The same odd symmetry as the static kT w|w| and kQ w|w|, which it joins at V_c = 0.
 void AxialRotorModel::thrustTorque(double w, double Vc, double* T_out, double* Q_out) const {
-  if (Vc >= 0.0) {
-    *T_out = climbThrust(*this, w, Vc, Q_out);
-  } else {
-    // Descent (vortex ring, windmill): no closed form. Newton in the hover induced velocity
-    // v_h = sqrt(T / 2 rho A) instead of T, so that an iteration needs no square root:
-    // g(v_h) = a v_h^2 - K w (pw - Vc - v_h r(Vc / v_h)) = 0, increasing in v_h, with
-    // g' = 2 a v_h + K w (r - x r') from v_i = v_h r(x), x = Vc / v_h.
-    const double pw = pitch_per_rad_m * w;
-    const double a = two_rho_A;
-    // Start from the hover value sqrt(kT w^2 / a) = inflow_static |w| (from 1e-6 m/s at w = 0).
-    double vh = std::fmax(inflow_static * std::fabs(w), 1e-6);
-    double r = 1.0, dr = 0.0;
-    for (int it = 0; it < 20; ++it) {
-      const double x = Vc / vh;
-      inflowRatio(x, &r, &dr);
-      const double g = a * vh * vh - K * w * (pw - Vc - vh * r);
-      const double gp = 2.0 * a * vh + K * w * (r - x * dr);
-      double vh_next = vh - g / gp;
-      if (!(vh_next > 0.0)) vh_next = 0.5 * vh;  // stay on the physical branch
-      // T = a v_h^2, so this is the relative change of T below 1e-13.
-      const bool done = std::fabs(vh_next - vh) <= 0.5e-13 * (1.0 + vh);
-      vh = vh_next;
-      if (done) break;
-    }
-    inflowRatio(Vc / vh, &r, &dr);
-    *T_out = a * vh * vh;
-    *Q_out = inflowTorque(*this, w, *T_out, Vc + vh * r);
-  }
+  const double s = w < 0.0 ? -1.0 : 1.0, w_abs = s * w, Vc_own = s * Vc;
+  *T_out = s * (Vc_own >= 0.0 ? climbThrust(*this, w_abs, Vc_own, Q_out) : descentThrust(*this, w_abs, Vc_own, Q_out));
+  *Q_out *= s;
 }
 
 template <int N>
 void AxialRotorModel::thrustTorque(const Eigen::Array<double, N, 1>& w, const Eigen::Array<double, N, 1>& Vc,
                                    int n_scalar, Eigen::Array<double, N, 1>* T_out,
                                    Eigen::Array<double, N, 1>* Q_out) const {
+  if ((w < 0.0).any()) {
+    // A reversed rotor (rare: flips, braking): every slot by the scalar form, which mirrors it.
+    for (int i = 0; i < N; ++i) thrustTorque(w[i], Vc[i], &(*T_out)[i], &(*Q_out)[i]);
+    return;
+  }
   *T_out = climbThrust(*this, w, Vc, Q_out);
   for (int i = 0; i < n_scalar; ++i)
-    if (!(Vc[i] >= 0.0)) thrustTorque(w[i], Vc[i], &(*T_out)[i], &(*Q_out)[i]);
+    if (!(Vc[i] >= 0.0)) (*T_out)[i] = descentThrust(*this, w[i], Vc[i], &(*Q_out)[i]);
 }
 
 double groundEffectRatio(double h, double R) { return groundRatio(h, R); }

@@ -72,7 +72,10 @@ struct AxialRotorModel {
   double pitch_per_rad_m = 0.0;  ///< p / 2pi [m/rad] (derived): pitch speed per rad/s
   /// Build from static coefficients and geometry; returns "" or the reason it is inconsistent.
   std::string init(double kT_, double kQ_, double diameter_m, double pitch_m_, double rho_);
-  /// Thrust [N] and drag torque [N m] at rotor speed w [rad/s] and axial velocity V_c [m/s].
+  /// Thrust [N] and drag torque [N m] at rotor speed w [rad/s] and axial velocity V_c [m/s]
+  /// (+ along the thrust direction -z_B: climbing). Climb in closed form, descent by Newton
+  /// (vortex ring and windmill states). A reversed rotor (w < 0) is the mirror image:
+  /// T(-w, V_c) = -T(w, -V_c), Q likewise, as the static kT w|w| and kQ w|w|.
   void thrustTorque(double w_rad_s, double V_c_m_s, double* thrust_N, double* torque_N_m) const;
   /// The same for every rotor slot at once: the climb branch as arrays, the slots below
   /// n_scalar that descend (V_c < 0, iterative) one by one. A slot at w = 0 gets exactly 0 from
