@@ -96,13 +96,15 @@ inline void inflowRatio(double x, double* r, double* dr) {
   }
 }
 
-// c ? a : b for a scalar and lane by lane for rotor arrays, so that one template below serves
-// the scalar functions and their all-slots-at-once versions with the same formula.
-double where(bool c, double a, double b) { return c ? a : b; }
-template <class Cond, class Expr>
-typename Expr::PlainObject where(const Eigen::ArrayBase<Cond>& c, const Eigen::ArrayBase<Expr>& a, double b) {
-  return c.select(a, b);
-}
+// max(a, lo) and min(a, hi) for a scalar and lane by lane for rotor arrays (maxpd, minpd: no
+// per-lane branch), so that one template below serves the scalar functions and their
+// all-slots-at-once versions with the same formula.
+double atLeast(double a, double lo) { return a > lo ? a : lo; }
+double atMost(double a, double hi) { return a < hi ? a : hi; }
+template <class E>
+typename E::PlainObject atLeast(const Eigen::ArrayBase<E>& a, double lo) { return a.max(lo); }
+template <class E>
+typename E::PlainObject atMost(const Eigen::ArrayBase<E>& a, double hi) { return a.min(hi); }
 
 // Climb branch (V_c >= 0) in closed form: T = K w (pw - u) and T = 2 rho A (u - V_c) u with
 // u = V_c + v_i, a quadratic in u. Returns T; *Q_out = the drag torque: the profile part kQ w^2
@@ -116,13 +118,16 @@ A climbThrust(const AxialRotorModel& m, const A& w, const A& Vc, A* Q_out) {
   const A Kw = m.K * w;
   const A b = Kw - a * Vc;
   const A u = (sqrt(b * b + 4.0 * a * Kw * pw) - b) * (0.5 / a);
-  *Q_out = m.kQ * w * w + where(w > 1e-9, m.K * u * (pw - u) - m.kT * m.inflow_static * w * w, 0.0);
+  // The induced part fades out below w = 1e-9 rad/s: at w = 0 (a stopped rotor, or a slot past
+  // n_rotors) u is V_c, not 0, and T u / w has no value.
+  const A on = atMost(1e9 * w, 1.0);
+  *Q_out = m.kQ * w * w + on * (m.K * u * (pw - u) - m.kT * m.inflow_static * w * w);
   return Kw * (pw - u);
 }
 
 template <class A>
 A groundRatio(const A& h, double R) {
-  const A hh = where(h > 0.5 * R, h, 0.5 * R);  // as fmax (NaN -> R/2) without the libm call
+  const A hh = atLeast(h, 0.5 * R);
   const A h4 = 4.0 * hh;  // 1 / (1 - (R / 4h)^2) with one division
   return h4 * h4 / (h4 * h4 - R * R);
 }
@@ -165,14 +170,14 @@ double descentThrust(const AxialRotorModel& m, double w, double Vc, double* Q_ou
     // the windmill branch (r = 1). Take the jump, v_h = -V_c / 2: T = a v_h^2 then joins the
     // roots on both sides of the band, and the induced torque is T u / w with the windmill u.
     const double vh = -0.5 * Vc, T = m.two_rho_A * vh * vh, u = Vc + vh;
-    *Q_out = m.kQ * w * w + (w > 1e-9 ? T * u / w - m.kT * m.inflow_static * w * w : 0.0);
+    *Q_out = m.kQ * w * w + atMost(1e9 * w, 1.0) * (T * u / w - m.kT * m.inflow_static * w * w);
     return T;
   }
   inflowRatio(Vc * y, &r, &dr);
   // u = V_c + v_i. Thrust and induced torque from the blade-element side, as in climbThrust (at
   // the root T equals a v_h^2).
   const double u = Vc + r / y;
-  *Q_out = m.kQ * w * w + (w > 1e-9 ? m.K * u * (pw - u) - m.kT * m.inflow_static * w * w : 0.0);
+  *Q_out = m.kQ * w * w + atMost(1e9 * w, 1.0) * (m.K * u * (pw - u) - m.kT * m.inflow_static * w * w);
   return Kw * (pw - u);
 }
 }  // namespace

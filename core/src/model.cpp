@@ -195,10 +195,12 @@ void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms
   using Arr = Eigen::Array<double, N, 1>;
   const Arr mask = mask_.head<N>(), kT_i = kT_i_.head<N>(), x_i = x_i_.head<N>(), y_i = y_i_.head<N>(),
             spin_i = spin_i_.head<N>();
-  // Not u * mask: junk (NaN) past n_rotors stays out. With kLean every slot is a rotor.
-  const Arr u = kLean ? Arr(in.u.head<N>()) : Arr((mask > 0.0).select(in.u.head<N>(), 0.0));
+  // Not u * mask: junk (NaN) past n_rotors stays out. When every slot is a rotor (always with
+  // kLean) there is nothing to mask.
+  const bool all_slots = kLean || n == N;
+  const Arr u = all_slots ? Arr(in.u.head<N>()) : Arr((mask > 0.0).select(in.u.head<N>(), 0.0));
   const Arr w_cmd = pmsm_ ? Arr(Arr::Zero()) : commandedSpeedsOf(u, mask);
-  const Arr w_i = instant_ ? w_cmd : kLean ? Arr(s.w().head<N>().array()) : Arr(s.w().head<N>().array() * mask);
+  const Arr w_i = instant_ ? w_cmd : all_slots ? Arr(s.w().head<N>().array()) : Arr(s.w().head<N>().array() * mask);
   const Arr w_abs_w = w_i * w_i.abs();  // signed w^2: a reversed rotor pushes the other way
   const Arr T0_i = kT_i * w_abs_w;      // static thrust kT w^2 (000 eq. 1.6)
   Arr T_i = T0_i;

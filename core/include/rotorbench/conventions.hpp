@@ -30,19 +30,22 @@ using Quat4 = Eigen::Vector4d;
 Quat4 quatMultiply(const Quat4& a, const Quat4& b);
 /// Rotation matrix R_WB of a unit quaternion q_WB (scalar first): v_W = R_WB v_B.
 inline Eigen::Matrix3d quatToRotation(const Quat4& q_WB) {
-  const Quat4& q = q_WB;
-  const double w = q[0], x = q[1], y = q[2], z = q[3];
-  // Element by element, not the comma initialiser: this is on the model's hot path.
+  const double w = q_WB[0], x = q_WB[1], y = q_WB[2], z = q_WB[3];
+  // Element by element from the doubled components (the products 2 a b once each, no comma
+  // initialiser): this is on the model's hot path.
+  const double x2 = x + x, y2 = y + y, z2 = z + z;
+  const double xx = x * x2, yy = y * y2, zz = z * z2, xy = x * y2, xz = x * z2, yz = y * z2;
+  const double wx = w * x2, wy = w * y2, wz = w * z2;
   Eigen::Matrix3d R;
-  R(0, 0) = 1 - 2 * (y * y + z * z);
-  R(0, 1) = 2 * (x * y - w * z);
-  R(0, 2) = 2 * (x * z + w * y);
-  R(1, 0) = 2 * (x * y + w * z);
-  R(1, 1) = 1 - 2 * (x * x + z * z);
-  R(1, 2) = 2 * (y * z - w * x);
-  R(2, 0) = 2 * (x * z - w * y);
-  R(2, 1) = 2 * (y * z + w * x);
-  R(2, 2) = 1 - 2 * (x * x + y * y);
+  R(0, 0) = 1 - (yy + zz);
+  R(0, 1) = xy - wz;
+  R(0, 2) = xz + wy;
+  R(1, 0) = xy + wz;
+  R(1, 1) = 1 - (xx + zz);
+  R(1, 2) = yz - wx;
+  R(2, 0) = xz - wy;
+  R(2, 1) = yz + wx;
+  R(2, 2) = 1 - (xx + yy);
   return R;
 }
 /// The body z axis in world axes, R_WB's third column, without the rest of the matrix. Inline:
