@@ -98,7 +98,7 @@ A Model::commandedSpeedsOf(const A& u, const A& mask) const {
   A w = A::Zero();
   switch (v_.motor.input) {
     case InputKind::Speed: w = u; break;
-    case InputKind::Thrust: w = (u > 0.0).select((u * inv_kT_).sqrt(), 0.0); break;
+    case InputKind::Thrust: w = (u.max(0.0) * inv_kT_).sqrt(); break;  // no thrust command below 0
     case InputKind::Throttle: w = v_.motor.throttle_gain_rad_s * u + v_.motor.throttle_offset_rad_s; break;
     default: break;
   }
@@ -266,8 +266,11 @@ void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms
     w_dot = (pmsm_c_.tau_per_A * I_i - Q_i) * inv_rotor_inertia_;
     if (inductive) di_dt = pmsm_c_.currentRate_A_s(V_i, w_i, I_i);
   } else if (!instant_) {
-    // First-order lag (seed 001 §3.5) with the inverse time constants resolved in init().
-    w_dot = (w_cmd - w_i) * (w_cmd >= w_i).select(inv_tau_up_, Arr::Constant(inv_tau_down_));
+    // First-order lag (seed 001 §3.5) with the inverse time constants resolved in init(): spin-up
+    // on the positive part of the speed error, spin-down on the negative part (min/max, no
+    // per-lane branch).
+    const Arr dw = w_cmd - w_i;
+    w_dot = dw.max(0.0) * inv_tau_up_ + dw.min(0.0) * inv_tau_down_;
   }
   // --- Stage 3: body contributions ---
   // The rotors' force and moment summed once over the rotors. Thrust T along -z_B at hub r
