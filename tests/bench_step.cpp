@@ -48,13 +48,14 @@ void stepBench(benchmark::State& st, bool all_effects, IntegratorKind k) {
   }
 }
 
-// The machine's floor for the nominal model: the same vehicle (four rotors, algebraic PMSM
-// current, gyroscopic and rotor-acceleration torques, diagonal inertia) written by hand as one
-// straight function with every constant folded, integrated by the same RK4 on the same state
-// (its first 20 elements, as integrate() does for a quad without motor inductance). It has none
-// of the model's switches, named terms or general geometry, so it is what "ns per RK4 step" can
-// be on this machine at best; BM_Rk4StepNominal / this ratio is the cost of the general model.
-// Not a product path: nothing else uses it.
+// A hand-written yardstick for the nominal model: the same vehicle (four rotors, algebraic PMSM
+// current, gyroscopic and rotor-acceleration torques, diagonal inertia) written as one straight
+// function with every constant folded, integrated by the same RK4 on the same state (its first
+// 20 elements, as integrate() does for a quad without motor inductance). It has none of the
+// model's switches, named terms or general geometry. Written as the floor of "ns per RK4 step";
+// it executes fewer instructions than the model but, measured, now runs slower than it, so it
+// is a same-run yardstick (machine speed varies between runs) and a check that the derivative
+// it times is the model's. Not a product path: nothing else uses it.
 struct MinimalQuad {
   double kT, kQ, J_r, inv_J_r, inv_m, m_g, i_per_V, i_per_w, tau_per_A;
   double x[4], y[4], spin[4];
