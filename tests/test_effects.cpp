@@ -190,6 +190,13 @@ TEST(Effects, GroundEffectCheesemanBennett) {
   EXPECT_GT(groundEffectRatio(0.6 * R, R), groundEffectRatio(R, R));
   // Held at its h = R/2 value (4/3) below the formula's range.
   EXPECT_NEAR(groundEffectRatio(0.1 * R, R), 1.0 / (1.0 - 0.25), 1e-12);
+  // A NaN height (a broken state) stays NaN rather than being held at R/2, one slot or all.
+  EXPECT_TRUE(std::isnan(groundEffectRatio(std::nan(""), R)));
+  const Eigen::Array4d h4 = groundEffectRatio<4>(Eigen::Array4d(R, std::nan(""), 0.1 * R, 100 * R), R);
+  EXPECT_EQ(h4[0], groundEffectRatio(R, R));
+  EXPECT_TRUE(std::isnan(h4[1]));
+  EXPECT_EQ(h4[2], groundEffectRatio(0.1 * R, R));
+  EXPECT_EQ(h4[3], groundEffectRatio(100 * R, R));
 }
 
 TEST(Effects, GimbalFrictionOpposesRotation) {

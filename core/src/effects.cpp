@@ -101,9 +101,10 @@ inline void inflowRatio(double x, double* r, double* dr) {
 
 // max(a, lo) and min(a, hi) for a scalar and lane by lane for rotor arrays (maxpd, minpd: no
 // per-lane branch), so that one template below serves the scalar functions and their
-// all-slots-at-once versions with the same formula.
-double atLeast(double a, double lo) { return a > lo ? a : lo; }
-double atMost(double a, double hi) { return a < hi ? a : hi; }
+// all-slots-at-once versions with the same formula. A NaN stays NaN in both forms (Eigen's
+// max and min propagate it), so a broken state is not hidden.
+double atLeast(double a, double lo) { return a < lo ? lo : a; }
+double atMost(double a, double hi) { return a > hi ? hi : a; }
 template <class E>
 typename E::PlainObject atLeast(const Eigen::ArrayBase<E>& a, double lo) { return a.max(lo); }
 template <class E>

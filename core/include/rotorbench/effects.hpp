@@ -78,7 +78,8 @@ struct AxialRotorModel {
   /// T(-w, V_c) = -T(w, -V_c), Q likewise, as the static kT w|w| and kQ w|w|.
   void thrustTorque(double w_rad_s, double V_c_m_s, double* thrust_N, double* torque_N_m) const;
   /// The same for every rotor slot at once: the climb branch as arrays, the slots below
-  /// n_scalar that descend (V_c < 0, iterative) one by one. A slot at w = 0 gets exactly 0 from
+  /// n_scalar that descend (V_c < 0, iterative) one by one; all slots one by one when any
+  /// rotor turns backwards. A slot at w = 0 gets exactly 0 from
   /// the climb branch, so masked slots past n_rotors need no descent iteration.
   /// N is 4 or kMaxRotors.
   template <int N>
