@@ -46,6 +46,9 @@ include(CheckIPOSupported)
 check_ipo_supported(RESULT ROTORBENCH_IPO OUTPUT ipo_msg LANGUAGES CXX)
 if(ROTORBENCH_IPO AND CMAKE_BUILD_TYPE STREQUAL "Release" AND NOT ROTORBENCH_SANITIZE AND NOT ROTORBENCH_FUZZ)
   set(CMAKE_INTERPROCEDURAL_OPTIMIZATION ON)
+  # Model::derivativeN is [[gnu::flatten]] here only: in the sanitizer and fuzz builds the
+  # instrumented, fully inlined body takes GCC tens of minutes to compile.
+  add_compile_definitions(ROTORBENCH_FLATTEN_HOT_PATH=1)
   # GCC 12 reports false -Wstringop-overflow/-Wrestrict in libstdc++ string code at LTO time.
   add_link_options(-Wno-stringop-overflow -Wno-restrict)
 endif()

@@ -8,6 +8,14 @@
 #include "rotorbench/motor.hpp"
 #include "rotorbench/vehicle.hpp"
 
+// [[gnu::flatten]] on the model's hot path, where CMake asks for it (optimised builds; see
+// CMakeLists.txt): the sanitizer and fuzz builds compile without it.
+#if defined(ROTORBENCH_FLATTEN_HOT_PATH)
+#define ROTORBENCH_FLATTEN [[gnu::flatten]]
+#else
+#define ROTORBENCH_FLATTEN
+#endif
+
 namespace rb {
 
 /// Flat fixed-size state vector; named views below. Layout (indices):
@@ -130,11 +138,11 @@ class Model {
   // kLean: leanPath() with exactly N rotors; the same body is compiled with those switches
   // fixed, so the compiler drops their blocks and the masking of unused slots. kTerms: terms is
   // non-null; without it the per-term arrays are dead and stay in registers (the step loop
-  // never asks for Terms). flatten: everything it calls is inlined into it (the effect
-  // functions, quaternion helpers, Eigen kernels), which GCC's size limits otherwise stop on
-  // this large body: -19 % instructions per all-effects step, measured.
+  // never asks for Terms). ROTORBENCH_FLATTEN: in optimised builds everything it calls is
+  // inlined into it (the effect functions, quaternion helpers, Eigen kernels), which GCC's size
+  // limits otherwise stop on this large body: -19 % instructions per all-effects step, measured.
   template <int N, bool kLean, bool kTerms>
-  [[gnu::flatten]] void derivativeN(const State& x, const Input& u, State* xdot, Terms* terms) const;
+  ROTORBENCH_FLATTEN void derivativeN(const State& x, const Input& u, State* xdot, Terms* terms) const;
   template <class A>
   A commandedSpeedsOf(const A& u, const A& mask) const;
 
