@@ -110,10 +110,18 @@ typename E::PlainObject atLeast(const Eigen::ArrayBase<E>& a, double lo) { retur
 template <class E>
 typename E::PlainObject atMost(const Eigen::ArrayBase<E>& a, double hi) { return a.min(hi); }
 
+// Drag torque with inflow, for a scalar or all rotor slots: the profile part kQ w^2 unchanged,
+// the induced part T u / w (u = V_c + v_i) replacing its static value kT w^2 v_i0 (v_i0 =
+// inflow_static w). The induced part fades out below w = 1e-9 rad/s: at w = 0 (a stopped rotor,
+// or a slot past n_rotors) u is V_c, not 0, and T u / w has no value.
+template <class A>
+A inflowTorque(const AxialRotorModel& m, const A& w, const A& induced) {
+  return m.kQ * w * w + atMost(1e9 * w, 1.0) * (induced - m.kT * m.inflow_static * w * w);
+}
+
 // Climb branch (V_c >= 0) in closed form: T = K w (pw - u) and T = 2 rho A (u - V_c) u with
-// u = V_c + v_i, a quadratic in u. Returns T; *Q_out = the drag torque: the profile part kQ w^2
-// unchanged, the induced part T u / w = K u (pw - u) (no division) replacing its static value
-// kT w^2 v_i0 (v_i0 = inflow_static w).
+// u = V_c + v_i, a quadratic in u. Returns T; *Q_out = the drag torque (inflowTorque), whose
+// induced part T u / w is K u (pw - u) here: no division.
 template <class A>
 A climbThrust(const AxialRotorModel& m, const A& w, const A& Vc, A* Q_out) {
   using std::sqrt;
@@ -122,10 +130,7 @@ A climbThrust(const AxialRotorModel& m, const A& w, const A& Vc, A* Q_out) {
   const A Kw = m.K * w;
   const A b = Kw - a * Vc;
   const A u = (sqrt(b * b + 4.0 * a * Kw * pw) - b) * (0.5 / a);
-  // The induced part fades out below w = 1e-9 rad/s: at w = 0 (a stopped rotor, or a slot past
-  // n_rotors) u is V_c, not 0, and T u / w has no value.
-  const A on = atMost(1e9 * w, 1.0);
-  *Q_out = m.kQ * w * w + on * (m.K * u * (pw - u) - m.kT * m.inflow_static * w * w);
+  *Q_out = inflowTorque<A>(m, w, m.K * u * (pw - u));
   return Kw * (pw - u);
 }
 
@@ -182,14 +187,14 @@ double descentThrust(const AxialRotorModel& m, double w, double Vc, double* Q_ou
     // the windmill branch (r = 1). Take the jump, v_h = -V_c / 2: T = a v_h^2 then joins the
     // roots on both sides of the band, and the induced torque is T u / w with the windmill u.
     const double vh = -0.5 * Vc, T = m.two_rho_A * vh * vh, u = Vc + vh;
-    *Q_out = m.kQ * w * w + atMost(1e9 * w, 1.0) * (T * u / w - m.kT * m.inflow_static * w * w);
+    *Q_out = inflowTorque<double>(m, w, T * u / w);
     return T;
   }
   inflowRatio(Vc * y, &r, &dr);
   // u = V_c + v_i. Thrust and induced torque from the blade-element side, as in climbThrust (at
   // the root T equals a v_h^2).
   const double u = Vc + r / y;
-  *Q_out = m.kQ * w * w + atMost(1e9 * w, 1.0) * (m.K * u * (pw - u) - m.kT * m.inflow_static * w * w);
+  *Q_out = inflowTorque<double>(m, w, m.K * u * (pw - u));
   return Kw * (pw - u);
 }
 }  // namespace
