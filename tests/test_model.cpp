@@ -376,71 +376,79 @@ TEST(Model, QuadWithTwoStoppedExtraRotorsEqualsTheQuad) {
   }
 }
 
-TEST(Model, LeanPathEqualsTheGeneralPath) {
-  // Without the optional blocks the derivative takes a path compiled with them switched off.
-  // Body drag on with zero area adds an exact zero force but forces the general path, so both
-  // must agree to round-off: for each motor kind, on a quad (4-wide) and an octo (8-wide), with
-  // the cheap torque terms (gyroscopic, rotor acceleration, rate damping) on.
+TEST(Model, SpecialisedPathsEqualTheGeneralPath) {
+  // Without Terms the derivative runs a body compiled with the vehicle's fixed switches (Lean:
+  // no optional block on; Plain: effects on, but no gimbal, battery, motor inductance, products
+  // of inertia or masked rotor slots); with Terms it runs the general body, every switch at run
+  // time. Both must agree to round-off: for each motor kind, on a quad (4-wide) and an octo
+  // (8-wide), with the cheap torque terms on (Lean) and with every free-flight effect on
+  // (Plain), near the ground, rolling, in a state where some rotors climb and some descend.
   for (const auto& [model, input] : {std::pair{MotorModel::Instant, InputKind::Speed},
                                      std::pair{MotorModel::FirstOrder, InputKind::Throttle},
                                      std::pair{MotorModel::Pmsm, InputKind::Voltage}}) {
     for (const int n : {4, kMaxRotors}) {
-      Vehicle lean = rbtest::quadX(model, input);
-      lean.effects.set(Effect::Gyroscopic, true);
-      lean.effects.set(Effect::RotorAccel, true);
-      lean.effects.set(Effect::RateDamping, true);
-      lean.effects.rate_damping_N_m_s = Eigen::Vector3d(0.01, 0.02, 0.005);
-      lean.n_rotors = n;
-      for (int i = 4; i < n; ++i)  // the octo's extra arms: the quad's, turned by 45 deg
-        lean.rotors[static_cast<std::size_t>(i)] = {
-            Eigen::AngleAxisd(kPi / 4, Eigen::Vector3d::UnitZ()) * lean.rotors[static_cast<std::size_t>(i - 4)].r_B_m,
-            -lean.rotors[static_cast<std::size_t>(i - 4)].spin};
-      Vehicle general = lean;
-      general.effects.set(Effect::BodyDrag, true);
-      general.effects.body_cda_m2.setZero();
-      Model ml, mg;
-      ASSERT_EQ(ml.init(lean), "");
-      ASSERT_EQ(mg.init(general), "");
-      ASSERT_TRUE(ml.leanPath());
-      ASSERT_FALSE(mg.leanPath());
-      State s = State::atRest(Eigen::Vector3d(0, 0, -3));
-      s.q_WB() = Quat4(0.97, 0.1, -0.15, 0.12).normalized();
-      s.v_W() = Eigen::Vector3d(3, -1, 0.5);
-      s.omega_B() = Eigen::Vector3d(2.0, -1.0, 0.5);
-      Input u;
-      rbtest::spinQuadRotors(model, &s, &u);
-      for (int i = 4; i < n; ++i) {
-        s.w()[i] = 0.97 * s.w()[i - 4];
-        u.u[i] = 1.02 * u.u[i - 4];
+      for (const bool effects : {false, true}) {
+        Vehicle v = rbtest::quadX(model, input);
+        v.effects.set(Effect::Gyroscopic, true);
+        v.effects.set(Effect::RotorAccel, true);
+        v.effects.set(Effect::RateDamping, true);
+        v.effects.rate_damping_N_m_s = Eigen::Vector3d(0.01, 0.02, 0.005);
+        if (effects) rbtest::enableEveryFreeFlightEffect(&v);
+        v.n_rotors = n;
+        for (int i = 4; i < n; ++i)  // the octo's extra arms: the quad's, turned by 45 deg
+          v.rotors[static_cast<std::size_t>(i)] = {
+              Eigen::AngleAxisd(kPi / 4, Eigen::Vector3d::UnitZ()) * v.rotors[static_cast<std::size_t>(i - 4)].r_B_m,
+              -v.rotors[static_cast<std::size_t>(i - 4)].spin};
+        Model m;
+        ASSERT_EQ(m.init(v), "");
+        EXPECT_EQ(m.path(), effects ? Model::Path::Plain : Model::Path::Lean);
+        State s = State::atRest(Eigen::Vector3d(0, 0, -0.3));  // 0.3 m up: in ground effect
+        s.q_WB() = Quat4(0.97, 0.1, -0.15, 0.12).normalized();
+        s.v_W() = Eigen::Vector3d(3, -1, 0.2);
+        s.omega_B() = Eigen::Vector3d(4.0, -1.0, 0.5);
+        Input u;
+        rbtest::spinQuadRotors(model, &s, &u);
+        for (int i = 4; i < n; ++i) {
+          s.w()[i] = 0.97 * s.w()[i - 4];
+          u.u[i] = 1.02 * u.u[i - 4];
+        }
+        if (input == InputKind::Throttle) u.u.head(n) = 0.001 * s.w().head(n).array();  // throttle 0..1
+        // Axial velocity of each disc, V_c = -(v_B + omega_B x r_B)_z: both signs occur.
+        const Eigen::Vector3d v_B = quatToRotation(s.q_WB()).transpose() * s.v_W();
+        int climbing = 0;
+        for (int i = 0; i < n; ++i)
+          climbing += -(v_B + s.omega_B().cross(v.rotors[static_cast<std::size_t>(i)].r_B_m))[2] > 0.0;
+        EXPECT_GT(climbing, 0);
+        EXPECT_LT(climbing, n);
+        Terms t;
+        const State d_fast = derivativeAt(m, s, u), d_general = derivativeAt(m, s, u, &t);
+        EXPECT_GT(d_fast.omega_B().norm(), 1.0) << toString(model) << " n=" << n;  // a busy state
+        EXPECT_LE((d_fast.x - d_general.x).norm(), 1e-15 * d_fast.x.norm())
+            << toString(model) << " n=" << n << " effects=" << effects;
       }
-      if (input == InputKind::Throttle) u.u.head(n) = 0.001 * s.w().head(n).array();  // throttle 0..1
-      Terms tl, tg;
-      const State dl = derivativeAt(ml, s, u, &tl), dg = derivativeAt(mg, s, u, &tg);
-      EXPECT_GT(dl.omega_B().norm(), 1.0) << toString(model) << " n=" << n;  // a busy state
-      EXPECT_LE((dl.x - dg.x).norm(), 1e-15 * dl.x.norm()) << toString(model) << " n=" << n;
-      for (int k = 0; k < kTermCount; ++k) {
-        const Term term = static_cast<Term>(k);
-        EXPECT_LE((tl[term].F_B_N - tg[term].F_B_N).norm(), 1e-15 * (1.0 + tl[term].F_B_N.norm())) << toString(term);
-        EXPECT_LE((tl[term].tau_B_N_m - tg[term].tau_B_N_m).norm(), 1e-15 * (1.0 + tl[term].tau_B_N_m.norm()))
-            << toString(term);
-      }
-      EXPECT_EQ(tl.thrust_N.matrix(), tg.thrust_N.matrix());
-      EXPECT_EQ(tl.current_A.matrix(), tg.current_A.matrix());
     }
   }
-  // Each optional block leaves the lean path.
-  for (const Effect e : {Effect::ClimbInflow, Effect::GroundEffect, Effect::RotorDrag, Effect::BodyDrag, Effect::Gimbal}) {
+  // The general body for everything either specialisation leaves out.
+  for (const Effect e : {Effect::ClimbInflow, Effect::GroundEffect, Effect::RotorDrag, Effect::BodyDrag}) {
     Vehicle v = rbtest::quadX();
     v.effects.set(e, true);
     Model m;
     ASSERT_EQ(m.init(v), "") << toString(e);
-    EXPECT_FALSE(m.leanPath()) << toString(e);
+    EXPECT_EQ(m.path(), Model::Path::Plain) << toString(e);
   }
-  Vehicle tri = rbtest::quadX();
-  tri.n_rotors = 3;
-  Model m3;
-  ASSERT_EQ(m3.init(tri), "");
-  EXPECT_FALSE(m3.leanPath());  // slots past n_rotors need their masks
+  const auto pathOf = [](const Vehicle& v) {
+    Model m;
+    EXPECT_EQ(m.init(v), "");
+    return m.path();
+  };
+  Vehicle gimbal = rbtest::quadX(), battery = rbtest::quadX(MotorModel::Pmsm, InputKind::Voltage),
+          inductive = battery, tilted = rbtest::quadX(), tri = rbtest::quadX();
+  gimbal.effects.set(Effect::Gimbal, true);
+  battery.battery = BatteryParams{true, 4, 4.2, 3.3, 0.02, 7200.0, 1.0};
+  inductive.motor.inductance_H = 1e-5;
+  tilted.J_B_kg_m2(0, 1) = tilted.J_B_kg_m2(1, 0) = 1e-4;
+  tri.n_rotors = 3;  // slots past n_rotors need their masks
+  for (const Vehicle* v : {&gimbal, &battery, &inductive, &tilted, &tri}) EXPECT_EQ(pathOf(*v), Model::Path::General);
 }
 
 TEST(Model, AllRotorSlotsAtOnceEqualThePerRotorDefinitions) {

@@ -1,5 +1,6 @@
 #include "rotorbench/effects.hpp"
 
+#include <Eigen/LU>
 #include <cmath>
 #include <string>
 
@@ -119,19 +120,27 @@ A inflowTorque(const AxialRotorModel& m, const A& w, const A& induced) {
   return m.kQ * w * w + atMost(1e9 * w, 1.0) * (induced - m.kT * m.inflow_static * w * w);
 }
 
+// Thrust and drag torque from the axial velocity through the disc, u = V_c + v_i, on the blade
+// element side: T = K w (pw - u), and the induced part of the torque T u / w = K u (pw - u) (no
+// division). The climb's closed form, the descent's Newton root and its table all end here.
+template <class A>
+A bladeThrust(const AxialRotorModel& m, const A& w, const A& u, A* Q_out) {
+  const A pw = m.pitch_per_rad_m * w;  // pitch speed [m/s]
+  *Q_out = inflowTorque<A>(m, w, m.K * u * (pw - u));
+  return m.K * w * (pw - u);
+}
+
 // Climb branch (V_c >= 0) in closed form: T = K w (pw - u) and T = 2 rho A (u - V_c) u with
-// u = V_c + v_i, a quadratic in u. Returns T; *Q_out = the drag torque (inflowTorque), whose
-// induced part T u / w is K u (pw - u) here: no division.
+// u = V_c + v_i, a quadratic in u.
 template <class A>
 A climbThrust(const AxialRotorModel& m, const A& w, const A& Vc, A* Q_out) {
   using std::sqrt;
-  const A pw = m.pitch_per_rad_m * w;  // pitch speed [m/s]
+  const A pw = m.pitch_per_rad_m * w;
   const double a = m.two_rho_A;
   const A Kw = m.K * w;
   const A b = Kw - a * Vc;
   const A u = (sqrt(b * b + 4.0 * a * Kw * pw) - b) * (0.5 / a);
-  *Q_out = inflowTorque<A>(m, w, m.K * u * (pw - u));
-  return Kw * (pw - u);
+  return bladeThrust<A>(m, w, u, Q_out);
 }
 
 template <class A>
@@ -141,19 +150,16 @@ A groundRatio(const A& h, double R) {
   return h4 * h4 / (h4 * h4 - R * R);
 }
 
-// Descent (V_c < 0, vortex ring or windmill state) of a rotor at w >= 0: no closed form. Newton
+// Descent (V_c < 0, vortex ring or windmill state) of a rotor at w > 0: no closed form. Newton
 // in y = 1 / v_h, the inverse of the hover induced velocity v_h = sqrt(T / 2 rho A): with
 // v_i = v_h r(x), x = V_c / v_h = V_c y, the balance a v_h^2 = K w (pw - V_c - v_i) times y^2 is
 //   G(y) = a - c y^2 + K w y r(V_c y) = 0,   c = K w (pw - V_c),
 //   G'(y) = -2 c y + K w (r + x r'),
 // so that an iteration needs one division and no square root (in v_h it would need two).
-double descentThrust(const AxialRotorModel& m, double w, double Vc, double* Q_out) {
+// Returns false when there is no root; else *u_out = V_c + v_i and *y_out = y at the root.
+bool descentRoot(const AxialRotorModel& m, double w, double Vc, double* u_out, double* y_out) {
   const double pw = m.pitch_per_rad_m * w;
   const double Kw = m.K * w, c = Kw * (pw - Vc);
-  if (!(Kw > 0.0)) {  // a stopped rotor: no thrust, and G' = 0
-    *Q_out = 0.0;
-    return 0.0;
-  }
   // Start from the hover value v_h = sqrt(kT w^2 / a) = inflow_static w, or in a fast descent
   // (K w (-V_c) above kT w^2, the hover thrust) from a v_h^2 = K w (-V_c): the balance without
   // the pitch speed and v_i, near the root where V_c dominates both (windmill state, and a
@@ -162,7 +168,6 @@ double descentThrust(const AxialRotorModel& m, double w, double Vc, double* Q_ou
   double y = T_descent > m.kT * w * w ? std::sqrt(m.two_rho_A / T_descent) : 1.0 / (m.inflow_static * w);
   double r = 1.0, dr = 0.0;
   bool converged = false;
-  double step_prev = 0.0;  // none yet: the first iteration takes the strict test
   for (int it = 0; it < 30 && !converged; ++it) {
     const double x = Vc * y;
     inflowRatio(x, &r, &dr);
@@ -170,32 +175,51 @@ double descentThrust(const AxialRotorModel& m, double w, double Vc, double* Q_ou
     const double Gp = -2.0 * c * y + Kw * (r + x * dr);
     double y_next = y - G / Gp;
     if (!(y_next > 0.0)) y_next = 2.0 * y;  // stay on the physical branch (v_h halves)
-    // Converged when the relative change of v_h (and of T = a v_h^2) is below 1e-13; or, on the
-    // smooth vortex-ring branch, when the steps shrink quadratically and predict it: Newton's
-    // error after a step d_k is about C d_k^2 with C = d_k / d_(k-1)^2, i.e. d_k^3 / d_(k-1)^2.
-    // That saves the last iteration, which would only confirm (3 -> 2 on average in the
-    // benchmark); measured against the strict test over x = -8..0 and w = 1e-6..900 rad/s, thrust
-    // agrees within 5e-13 relative and torque within 6e-12 of kQ w^2.
-    const double step = std::fabs(y_next - y);
-    converged = step <= 1e-13 * y_next || (x > -2.0 && step * step * step <= 1e-13 * y_next * step_prev * step_prev);
-    step_prev = step;
+    // Converged when the relative change of v_h (and of T = a v_h^2) is below 1e-13.
+    converged = std::fabs(y_next - y) <= 1e-13 * y_next;
     y = y_next;
   }
-  if (!converged) {
-    // No root: V_c lies in the narrow band (about x = -3.74 .. -3.83 in hover units) where the
-    // balance jumps over zero at x = -2, the join of the vortex-ring fit (r = 1.026 there) and
-    // the windmill branch (r = 1). Take the jump, v_h = -V_c / 2: T = a v_h^2 then joins the
-    // roots on both sides of the band, and the induced torque is T u / w with the windmill u.
-    const double vh = -0.5 * Vc, T = m.two_rho_A * vh * vh, u = Vc + vh;
-    *Q_out = inflowTorque<double>(m, w, T * u / w);
-    return T;
-  }
+  if (!converged) return false;
   inflowRatio(Vc * y, &r, &dr);
-  // u = V_c + v_i. Thrust and induced torque from the blade-element side, as in climbThrust (at
-  // the root T equals a v_h^2).
-  const double u = Vc + r / y;
-  *Q_out = inflowTorque<double>(m, w, m.K * u * (pw - u));
-  return Kw * (pw - u);
+  *u_out = Vc + r / y;
+  *y_out = y;
+  return true;
+}
+
+// One interval of the descent table: beta at s in [-1, 1] by Estrin's scheme (three levels of
+// dependent multiply-adds instead of Horner's seven).
+double betaPolynomial(const std::array<double, AxialRotorModel::kDescentDegree + 1>& c, double s) {
+  const double s2 = s * s, s4 = s2 * s2;
+  const double p03 = (c[0] + c[1] * s) + (c[2] + c[3] * s) * s2;
+  const double p47 = (c[4] + c[5] * s) + (c[6] + c[7] * s) * s2;
+  return p03 + p47 * s4;
+}
+
+// beta(x0) from the descent table at t = -16 x0 in [0, descent_intervals): interval i = floor(t),
+// s = 2 (t - i) - 1.
+double descentBeta(const AxialRotorModel& m, double t) {
+  const int i = static_cast<int>(t);
+  return betaPolynomial(m.descent_beta[static_cast<std::size_t>(i)], 2.0 * (t - i) - 1.0);
+}
+
+double descentThrust(const AxialRotorModel& m, double w, double Vc, double* Q_out) {
+  if (!(m.K * w > 0.0)) {  // a stopped rotor: no thrust, and G' = 0
+    *Q_out = 0.0;
+    return 0.0;
+  }
+  const double vh0 = m.inflow_static * w;  // hover induced velocity at this speed [m/s]
+  const double t = Vc / vh0 * -AxialRotorModel::kDescentIntervalsPerUnit;
+  if (t < m.descent_intervals) return bladeThrust<double>(m, w, descentBeta(m, t) * vh0, Q_out);
+  double u, y;
+  if (descentRoot(m, w, Vc, &u, &y)) return bladeThrust<double>(m, w, u, Q_out);
+  // No root: V_c lies in the narrow band (about x = -3.74 .. -3.83 in hover units) where the
+  // balance jumps over zero at x = -2, the join of the vortex-ring fit (r = 1.026 there) and
+  // the windmill branch (r = 1). Take the jump, v_h = -V_c / 2: T = a v_h^2 then joins the
+  // roots on both sides of the band, and the induced torque is T u / w with the windmill u.
+  const double vh = -0.5 * Vc, T = m.two_rho_A * vh * vh;
+  u = Vc + vh;
+  *Q_out = inflowTorque<double>(m, w, T * u / w);
+  return T;
 }
 }  // namespace
 
@@ -218,8 +242,56 @@ void AxialRotorModel::thrustTorque(const Eigen::Array<double, N, 1>& w, const Ei
     return;
   }
   *T_out = climbThrust(*this, w, Vc, Q_out);
+  if ((Vc >= 0.0).all()) return;  // the common case, one compare for all slots
   for (int i = 0; i < n_scalar; ++i)
     if (!(Vc[i] >= 0.0)) (*T_out)[i] = descentThrust(*this, w[i], Vc[i], &(*Q_out)[i]);
+}
+
+int AxialRotorModel::buildDescentTable() {
+  constexpr int n = kDescentDegree + 1;
+  descent_intervals = 0;
+  if (!(K > 0.0 && inflow_static > 0.0)) return 0;  // init has not succeeded
+  // Chebyshev nodes of the first kind in s in [-1, 1]: interpolation there is within a factor of
+  // about 2 of the best polynomial of its degree. The Vandermonde matrix at them is well
+  // conditioned at degree 7 (coefficients of beta ~ 1 come out to about 1e-15).
+  Eigen::Matrix<double, n, 1> s_node;
+  Eigen::Matrix<double, n, n> V;
+  for (int k = 0; k < n; ++k) {
+    s_node[k] = std::cos(kPi * (2 * k + 1) / (2.0 * n));
+    for (int j = 0; j < n; ++j) V(k, j) = std::pow(s_node[k], j);
+  }
+  const Eigen::PartialPivLU<Eigen::Matrix<double, n, n>> lu(V);
+  // beta scales out w (see the header), so the roots are taken at w = 1 rad/s: V_c = x0 v_h0.
+  // False when x0 has no root on the vortex-ring branch (x = V_c y > -2).
+  const auto root_beta = [this](double x0, double* beta) {
+    double u = 0.0, y = 0.0;
+    const double Vc = x0 * inflow_static;
+    if (!descentRoot(*this, 1.0, Vc, &u, &y) || !(Vc * y > -2.0)) return false;
+    *beta = u / inflow_static;
+    return true;
+  };
+  const double h = 1.0 / kDescentIntervalsPerUnit;
+  for (int i = 0; i < kDescentMaxIntervals; ++i) {
+    const auto x0_at = [&](double s) { return -(i + 0.5 * (s + 1.0)) * h; };
+    Eigen::Matrix<double, n, 1> beta_node;
+    for (int k = 0; k < n; ++k)
+      if (!root_beta(x0_at(s_node[k]), &beta_node[k])) return descent_intervals;
+    const Eigen::Matrix<double, n, 1> coef = lu.solve(beta_node);
+    for (int j = 0; j < n; ++j) descent_beta[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] = coef[j];
+    // Check between the nodes and at both ends, where an interpolant errs most: thrust within
+    // 1e-12 relative and torque within 1e-12 of kQ w^2 (its profile part), at w = 1.
+    descent_intervals = i + 1;
+    for (int j = 0; j <= 32; ++j) {
+      const double s = -1.0 + j / 16.0, x0 = x0_at(s);
+      double beta = 0.0, Q_ref = 0.0, Q_tab = 0.0;
+      if (!root_beta(x0, &beta)) return descent_intervals = i;
+      const double T_ref = bladeThrust<double>(*this, 1.0, beta * inflow_static, &Q_ref);
+      const double T_tab = bladeThrust<double>(*this, 1.0, betaPolynomial(descent_beta[static_cast<std::size_t>(i)], s) * inflow_static, &Q_tab);
+      if (!(std::fabs(T_tab - T_ref) <= 1e-12 * T_ref && std::fabs(Q_tab - Q_ref) <= 1e-12 * kQ))
+        return descent_intervals = i;
+    }
+  }
+  return descent_intervals;
 }
 
 double groundEffectRatio(double h, double R) { return groundRatio(h, R); }

@@ -64,8 +64,11 @@ std::string Model::init(const Vehicle& vehicle) {
     const bool currents = pmsm_ && v_.motor.inductance_H > 0.0;  // i_q is a state only then
     const int w_end = State::kW + (v_.n_rotors <= 4 ? 4 : kMaxRotors);
     live_dim_ = currents ? (v_.n_rotors <= 4 ? State::kIq + 4 : State::kDim) : w_end;
-    lean_ = !any_rotor_effect_ && !gimbal_ && !v_.effects.on(Effect::BodyDrag) && !v_.battery.enabled &&
-            !currents && diagonal_inertia_ && (v_.n_rotors == 4 || v_.n_rotors == kMaxRotors);
+    const bool plain = !gimbal_ && !v_.battery.enabled && !currents && diagonal_inertia_ &&
+                       (v_.n_rotors == 4 || v_.n_rotors == kMaxRotors);
+    path_ = !plain ? Path::General
+            : (any_rotor_effect_ || v_.effects.on(Effect::BodyDrag)) ? Path::Plain
+                                                                     : Path::Lean;
   }
   for (int i = 0; i < v_.n_rotors; ++i) {
     mask_[i] = 1.0;
@@ -81,6 +84,7 @@ std::string Model::init(const Vehicle& vehicle) {
     const std::string err = aero_.init(v_.prop.kT_N_s2, v_.prop.kQ_N_m_s2, v_.prop.diameter_m,
                                        v_.prop.pitch_m, v_.air_density_kg_m3);
     if (!err.empty()) return err;
+    aero_.buildDescentTable();  // descents in the vortex-ring range without Newton iterations
   }
   if (v_.motor.input == InputKind::Duty && !v_.battery.enabled)
     return "motor.input = \"duty\" needs [battery] enabled = true";
@@ -148,22 +152,24 @@ void Model::project(State* x, const Input& u) const {
 
 void Model::derivative(const State& s, const Input& in, State* sd, Terms* terms) const {
   // Quads and smaller take 4-wide rotor arrays: half the arithmetic of all kMaxRotors slots.
-  // Terms: only the GUI, the logs and the diagnosis ask for them, never the step loop.
+  // Terms: only the GUI, the logs and the diagnosis ask for them, never the step loop; they
+  // take the general body, which computes every switch at run time.
   const bool quad = v_.n_rotors <= 4;
-  if (terms == nullptr) {
-    if (quad && lean_) derivativeN<4, true, false>(s, in, sd, nullptr);
-    else if (quad) derivativeN<4, false, false>(s, in, sd, nullptr);
-    else if (lean_) derivativeN<kMaxRotors, true, false>(s, in, sd, nullptr);
-    else derivativeN<kMaxRotors, false, false>(s, in, sd, nullptr);
+  if (terms != nullptr) {
+    if (quad) derivativeN<4, Path::General, true>(s, in, sd, terms);
+    else derivativeN<kMaxRotors, Path::General, true>(s, in, sd, terms);
+  } else if (quad) {
+    if (path_ == Path::Lean) derivativeN<4, Path::Lean, false>(s, in, sd, nullptr);
+    else if (path_ == Path::Plain) derivativeN<4, Path::Plain, false>(s, in, sd, nullptr);
+    else derivativeN<4, Path::General, false>(s, in, sd, nullptr);
   } else {
-    if (quad && lean_) derivativeN<4, true, true>(s, in, sd, terms);
-    else if (quad) derivativeN<4, false, true>(s, in, sd, terms);
-    else if (lean_) derivativeN<kMaxRotors, true, true>(s, in, sd, terms);
-    else derivativeN<kMaxRotors, false, true>(s, in, sd, terms);
+    if (path_ == Path::Lean) derivativeN<kMaxRotors, Path::Lean, false>(s, in, sd, nullptr);
+    else if (path_ == Path::Plain) derivativeN<kMaxRotors, Path::Plain, false>(s, in, sd, nullptr);
+    else derivativeN<kMaxRotors, Path::General, false>(s, in, sd, nullptr);
   }
 }
 
-template <int N, bool kLean, bool kTerms>
+template <int N, Model::Path kPath, bool kTerms>
 void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms) const {
   // Hot path: runtime flags were resolved in init(). The rotors' contributions are per-rotor
   // arrays reduced once in stage 3 (thrust along -z_B and spin axes along +-z_B are fixed in the
@@ -171,11 +177,13 @@ void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms
   const EffectParams& e = v_.effects;
   const MotorParams& mp = v_.motor;
   const int n = v_.n_rotors;
-  // The switches kLean fixes (false when it holds, as init() checked; tested:
-  // Model.LeanPathEqualsTheGeneralPath). Constants then, so their blocks compile away.
-  const bool any_rotor_effect = !kLean && any_rotor_effect_, gimbal = !kLean && gimbal_;
-  const bool body_drag = !kLean && e.on(Effect::BodyDrag), battery = !kLean && v_.battery.enabled;
-  const bool inductive = !kLean && mp.inductance_H > 0.0, diagonal_inertia = kLean || diagonal_inertia_;
+  // The switches kPath fixes (false when it holds, as init() checked; tested:
+  // Model.SpecialisedPathsEqualTheGeneralPath). Constants then, so their blocks compile away.
+  static_assert(!kTerms || kPath == Path::General, "Terms are filled by the general body only");
+  constexpr bool kPlain = kPath != Path::General, kLean = kPath == Path::Lean;
+  const bool any_rotor_effect = !kLean && any_rotor_effect_, gimbal = !kPlain && gimbal_;
+  const bool body_drag = !kLean && e.on(Effect::BodyDrag), battery = !kPlain && v_.battery.enabled;
+  const bool inductive = !kPlain && mp.inductance_H > 0.0, diagonal_inertia = kPlain || diagonal_inertia_;
   const Quat4 q_WB = s.q_WB();
   // The lean path needs only R_WB's third column (z_B in W: thrust direction); the rest of the
   // matrix only with the drag or ground terms, and in Terms.
@@ -196,8 +204,8 @@ void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms
   const Arr mask = mask_.head<N>(), kT_i = kT_i_.head<N>(), x_i = x_i_.head<N>(), y_i = y_i_.head<N>(),
             spin_i = spin_i_.head<N>();
   // Not u * mask: junk (NaN) past n_rotors stays out. When every slot is a rotor (always with
-  // kLean) there is nothing to mask.
-  const bool all_slots = kLean || n == N;
+  // kPlain) there is nothing to mask.
+  const bool all_slots = kPlain || n == N;
   const Arr u = all_slots ? Arr(in.u.head<N>()) : Arr((mask > 0.0).select(in.u.head<N>(), 0.0));
   const Arr w_cmd = pmsm_ ? Arr(Arr::Zero()) : commandedSpeedsOf(u, mask);
   const Arr w_i = instant_ ? w_cmd : all_slots ? Arr(s.w().head<N>().array()) : Arr(s.w().head<N>().array() * mask);
@@ -227,8 +235,9 @@ void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms
     if (ground_effect_) {
       // Rotor heights above the ground z_W = 0: the z_W row of p_W + R_WB r_B.
       const Arr h = -(s.p_W()[2] + (R_WB(2, 0) * x_i + R_WB(2, 1) * y_i + R_WB(2, 2) * z_i));
-      dT_ground = T_i * (groundEffectRatio<N>(h, rotor_radius_m_) - 1.0);
-      T_i += dT_ground;
+      const Arr T_out_of_ground = T_i;
+      T_i *= groundEffectRatio<N>(h, rotor_radius_m_);
+      dT_ground = T_i - T_out_of_ground;
     }
     if (rotor_drag_) {
       // rotorDragWrench and flappingTorque_B per rotor: in-plane force -k w v_perp at the hub and
@@ -347,8 +356,8 @@ void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms
       terms->wrench[static_cast<std::size_t>(t)].tau_B_N_m = tau;
     };
     const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
-    // R_WB^T (0, 0, m g); Terms are off the hot path, so the lean path recomputes R_WB here.
-    const Eigen::Vector3d F_gravity_B = v_.mass_kg * kGravity_m_s2 * quatToRotation(q_WB).row(2).transpose();
+    // R_WB^T (0, 0, m g).
+    const Eigen::Vector3d F_gravity_B = v_.mass_kg * kGravity_m_s2 * R_WB.row(2).transpose();
     // The rotors' terms one by one (the hot path above sums them at once).
     const auto thrustSum = [&x_i, &y_i](const Arr& T) {  // sum of thrustWrench(r_i, T_i)
       return Wrench{Eigen::Vector3d(0.0, 0.0, -T.sum()), Eigen::Vector3d(-(y_i * T).sum(), (x_i * T).sum(), 0.0)};

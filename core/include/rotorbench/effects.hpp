@@ -2,6 +2,8 @@
 // Pure functions, one per physical contribution: each returns a body force F_B [N] and torque
 // tau_B [N m] about the CoG (or the pieces of one). Model::derivative sums them; the tests check
 // each signature in isolation; the GUI and the diagnosis show and switch them by name.
+#include <array>
+
 #include "rotorbench/conventions.hpp"
 #include "rotorbench/vehicle.hpp"
 
@@ -70,11 +72,31 @@ struct AxialRotorModel {
   double inflow_static = 0.0;  ///< v_i / w in hover, sqrt(kT / (2 rho A)) [m/rad]
   double two_rho_A = 0.0;      ///< 2 rho A [kg/m] (derived): momentum theory T = 2 rho A (V_c + v_i) v_i
   double pitch_per_rad_m = 0.0;  ///< p / 2pi [m/rad] (derived): pitch speed per rad/s
+  /// Descent inflow table (buildDescentTable). In descent the balance of the two theories has
+  /// no closed form, but it depends on V_c and w only through x0 = V_c / (inflow_static w), the
+  /// descent rate in hover units: u / (inflow_static w), u = V_c + v_i the axial velocity
+  /// through the disc, is one function beta(x0) for a given propeller. The table holds it as a
+  /// polynomial of degree 7 per interval of x0, interpolated at Chebyshev nodes of the Newton
+  /// root. Each interval is checked at init against that root at points between the nodes.
+  static constexpr int kDescentDegree = 7;
+  static constexpr int kDescentMaxIntervals = 64;
+  static constexpr double kDescentIntervalsPerUnit = 16.0;  ///< intervals per unit of x0
+  /// Coefficients of beta in s in [-1, 1] across each interval, lowest power first.
+  std::array<std::array<double, kDescentDegree + 1>, kDescentMaxIntervals> descent_beta{};
+  int descent_intervals = 0;  ///< x0 in [-descent_intervals / 16, 0) from the table; 0: none
   /// Build from static coefficients and geometry; returns "" or the reason it is inconsistent.
+  /// Leaves the descent table empty (descent by Newton everywhere).
   std::string init(double kT_, double kQ_, double diameter_m, double pitch_m_, double rho_);
+  /// Tabulate beta(x0) over the vortex-ring range of x0 (after init): a descent at x0 in the
+  /// table costs one polynomial instead of the Newton iterations. The table stops at the first
+  /// interval whose polynomial departs from the Newton root by more than 1e-12 (relative in T
+  /// and in Q) or that reaches x = V_c / v_h = -2, where the vortex-ring fit joins the windmill
+  /// branch with a jump; beyond it Newton as before. Returns the number of intervals.
+  int buildDescentTable();
   /// Thrust [N] and drag torque [N m] at rotor speed w [rad/s] and axial velocity V_c [m/s]
-  /// (+ along the thrust direction -z_B: climbing). Climb in closed form, descent by Newton
-  /// (vortex ring and windmill states). A reversed rotor (w < 0) is the mirror image:
+  /// (+ along the thrust direction -z_B: climbing). Climb in closed form, descent from the
+  /// descent table where it has been built and otherwise by Newton (vortex ring and windmill
+  /// states). A reversed rotor (w < 0) is the mirror image:
   /// T(-w, V_c) = -T(w, -V_c), Q likewise, as the static kT w|w| and kQ w|w|.
   void thrustTorque(double w_rad_s, double V_c_m_s, double* thrust_N, double* torque_N_m) const;
   /// The same for every rotor slot at once: the climb branch as arrays, the slots below

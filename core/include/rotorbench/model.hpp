@@ -106,10 +106,15 @@ class Model {
   /// derivative at every state: rotor slots past n_rotors when n_rotors <= 4 (the derivative
   /// writes exact zeros there), PMSM currents without inductance (algebraic), padding.
   int liveStateDim() const { return live_dim_; }
-  /// Whether derivative() takes the lean path: none of the optional blocks on (rotor
-  /// aerodynamic effects, body drag, gimbal, battery, motor inductance), principal-axis inertia
-  /// and 4 or kMaxRotors rotors. It computes the same derivative with fewer operations.
-  bool leanPath() const { return lean_; }
+  /// The body derivative() runs without Terms, chosen by init(): the same derivative (to
+  /// round-off; tested) with fewer operations the more of its switches are fixed at compile
+  /// time. With Terms it always runs the general body.
+  enum class Path {
+    General,  ///< every switch at run time
+    Plain,    ///< no gimbal, battery or motor inductance; principal-axis inertia; 4 or kMaxRotors rotors
+    Lean,     ///< Plain, and none of the rotor aerodynamic effects nor body drag on
+  };
+  Path path() const { return path_; }
 
   /// Effective inertia (body plus gimbal rings when that effect is on) [kg m^2].
   const Eigen::Matrix3d& inertia() const { return J_eff_; }
@@ -135,13 +140,14 @@ class Model {
 
  private:
   // derivative() on the first N rotor slots (N = 4 for quads and smaller, else kMaxRotors).
-  // kLean: leanPath() with exactly N rotors; the same body is compiled with those switches
-  // fixed, so the compiler drops their blocks and the masking of unused slots. kTerms: terms is
-  // non-null; without it the per-term arrays are dead and stay in registers (the step loop
-  // never asks for Terms). ROTORBENCH_FLATTEN: in optimised builds everything it calls is
-  // inlined into it (the effect functions, quaternion helpers, Eigen kernels), which GCC's size
-  // limits otherwise stop on this large body: -19 % instructions per all-effects step, measured.
-  template <int N, bool kLean, bool kTerms>
+  // kPath: path() with exactly N rotors; the same body is compiled with those switches fixed, so
+  // the compiler drops their blocks and the masking of unused slots. kTerms: terms is non-null
+  // (general body only); without it the per-term arrays are dead and stay in registers (the
+  // step loop never asks for Terms). ROTORBENCH_FLATTEN: in optimised builds everything it
+  // calls is inlined into it (the effect functions, quaternion helpers, Eigen kernels), which
+  // GCC's size limits otherwise stop on this large body: -19 % instructions per all-effects
+  // step, measured.
+  template <int N, Path kPath, bool kTerms>
   ROTORBENCH_FLATTEN void derivativeN(const State& x, const Input& u, State* xdot, Terms* terms) const;
   template <class A>
   A commandedSpeedsOf(const A& u, const A& mask) const;
@@ -167,7 +173,7 @@ class Model {
   double inv_tau_up_ = 0.0, inv_tau_down_ = 0.0;  ///< first-order lag 1/tau [1/s]
   int live_dim_ = State::kDim;
   bool diagonal_inertia_ = false;  ///< J_eff_ (and so J_inv_) without products of inertia
-  bool lean_ = false;              ///< derivativeN<N, true> applies (see there)
+  Path path_ = Path::General;      ///< the body derivativeN runs without Terms (see path())
 };
 
 }  // namespace rb
