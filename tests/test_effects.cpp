@@ -121,8 +121,12 @@ TEST(Effects, DescentSolvesBladeElementAndMomentumTogetherExceptInTheJumpAtTheWi
   // speeds (a slow rotor in a fast descent included): the Newton root satisfies both theories.
   // Where the vortex-ring fit (r = 1.026 at x = -2) and the windmill branch (r = 1) leave no
   // root, a narrow band, thrust is taken at the jump, v_h = -V_c / 2, and stays continuous.
-  AxialRotorModel m;
-  ASSERT_EQ(m.init(1.19e-4, 3.5e-6, 0.4572, 0.23, 1.225), "");
+  // By Newton everywhere, and from the descent table where it has one.
+  AxialRotorModel newton, table;
+  ASSERT_EQ(newton.init(1.19e-4, 3.5e-6, 0.4572, 0.23, 1.225), "");
+  table = newton;
+  ASSERT_GT(table.buildDescentTable(), 0);
+  for (const AxialRotorModel& m : {newton, table})
   for (double w : {1e-6, 1.0, 252.0, 900.0}) {
     const double vh0 = m.inflow_static * w, dx = 1e-4;
     int on_root = 0, in_jump = 0;
@@ -150,6 +154,45 @@ TEST(Effects, DescentSolvesBladeElementAndMomentumTogetherExceptInTheJumpAtTheWi
     // at most 0.3 %, the fit's own mismatch at the join.
     EXPECT_LT(largest_step, 3e-3) << w;
   }
+}
+
+TEST(Effects, DescentTableEqualsTheNewtonRootUpToTheVortexRingJoin) {
+  // beta(x0) = u / (inflow_static w) depends on x0 = V_c / (inflow_static w) alone: the table
+  // built at w = 1 serves every speed. For propellers from nearly flat (pitch speed 1.1x the
+  // hover inflow) to coarse (9x), over a dense sweep of descent rates at several speeds, it
+  // gives the strict Newton root's thrust within 1e-12 relative and torque within 1e-12 of
+  // kQ w^2 (what the init check guarantees at points between its nodes); it reaches well into
+  // the vortex-ring range and stops short of the join at x = V_c / v_h = -2.
+  for (double pitch : {0.12, 0.23, 0.5, 1.0}) {
+    AxialRotorModel newton, table;
+    ASSERT_EQ(newton.init(1.19e-4, 3.5e-6, 0.4572, pitch, 1.225), "");
+    table = newton;
+    const int intervals = table.buildDescentTable();
+    const double x0_end = -intervals / AxialRotorModel::kDescentIntervalsPerUnit;
+    EXPECT_LE(x0_end, -2.0) << pitch;
+    for (double w : {0.5, 252.0, 900.0}) {
+      int tabulated = 0;
+      for (double x0 = -6.0; x0 < 0.0; x0 += 1.37e-3) {
+        const double Vc = x0 * newton.inflow_static * w;
+        double T_n, Q_n, T_t, Q_t;
+        newton.thrustTorque(w, Vc, &T_n, &Q_n);
+        table.thrustTorque(w, Vc, &T_t, &Q_t);
+        if (x0 < x0_end) {
+          EXPECT_EQ(T_t, T_n);  // past the table: the same Newton
+          continue;
+        }
+        ++tabulated;
+        EXPECT_NEAR(T_t, T_n, 1e-12 * T_n) << pitch << " " << w << " " << x0;
+        EXPECT_NEAR(Q_t, Q_n, 1e-12 * 3.5e-6 * w * w) << pitch << " " << w << " " << x0;
+        // Still on the vortex-ring branch: x = V_c / v_h > -2, v_h = sqrt(T / 2 rho A).
+        EXPECT_GT(Vc / std::sqrt(T_n / newton.two_rho_A), -2.0) << pitch << " " << x0;
+      }
+      EXPECT_GT(tabulated, 1000);
+    }
+  }
+  // No table before init has succeeded.
+  AxialRotorModel blank;
+  EXPECT_EQ(blank.buildDescentTable(), 0);
 }
 
 TEST(Effects, ReversedRotorIsTheMirrorImageOfAForwardOne) {

@@ -117,7 +117,8 @@ typename E::PlainObject atMost(const Eigen::ArrayBase<E>& a, double hi) { return
 // or a slot past n_rotors) u is V_c, not 0, and T u / w has no value.
 template <class A>
 A inflowTorque(const AxialRotorModel& m, const A& w, const A& induced) {
-  return m.kQ * w * w + atMost(1e9 * w, 1.0) * (induced - m.kT * m.inflow_static * w * w);
+  const A w2 = w * w;
+  return m.kQ * w2 + atMost(1e9 * w, 1.0) * (induced - (m.kT * m.inflow_static) * w2);
 }
 
 // Thrust and drag torque from the axial velocity through the disc, u = V_c + v_i, on the blade
@@ -236,13 +237,13 @@ template <int N>
 void AxialRotorModel::thrustTorque(const Eigen::Array<double, N, 1>& w, const Eigen::Array<double, N, 1>& Vc,
                                    int n_scalar, Eigen::Array<double, N, 1>* T_out,
                                    Eigen::Array<double, N, 1>* Q_out) const {
+  *T_out = climbThrust(*this, w, Vc, Q_out);
+  if (((w >= 0.0) && (Vc >= 0.0)).all()) return;  // the common case: every slot climbs or hovers
   if ((w < 0.0).any()) {
     // A reversed rotor (rare: flips, braking): every slot by the scalar form, which mirrors it.
     for (int i = 0; i < N; ++i) thrustTorque(w[i], Vc[i], &(*T_out)[i], &(*Q_out)[i]);
     return;
   }
-  *T_out = climbThrust(*this, w, Vc, Q_out);
-  if ((Vc >= 0.0).all()) return;  // the common case, one compare for all slots
   for (int i = 0; i < n_scalar; ++i)
     if (!(Vc[i] >= 0.0)) (*T_out)[i] = descentThrust(*this, w[i], Vc[i], &(*Q_out)[i]);
 }

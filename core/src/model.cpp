@@ -54,6 +54,7 @@ std::string Model::init(const Vehicle& vehicle) {
   inv_tau_down_ = v_.motor.tau_down_s > 0.0 ? 1.0 / v_.motor.tau_down_s : 0.0;
   kT_i_.setZero();
   thrust_scale_i_.setZero();
+  unit_thrust_scale_ = true;
   x_i_.setZero();
   y_i_.setZero();
   z_i_.setZero();
@@ -75,6 +76,7 @@ std::string Model::init(const Vehicle& vehicle) {
     const RotorGeometry& rg = v_.rotors[static_cast<std::size_t>(i)];
     kT_i_[i] = v_.prop.kT_N_s2 * rg.thrust_scale;
     thrust_scale_i_[i] = rg.thrust_scale;
+    unit_thrust_scale_ = unit_thrust_scale_ && rg.thrust_scale == 1.0;
     x_i_[i] = rg.r_B_m[0];
     y_i_[i] = rg.r_B_m[1];
     z_i_[i] = rg.r_B_m[2];
@@ -228,7 +230,7 @@ void Model::derivativeN(const State& s, const Input& in, State* sd, Terms* terms
       // Axial velocity of the disc: climbing (moving along -z_B) is positive.
       Arr T_axial, Q_axial;
       aero_.thrustTorque<N>(w_i, -vz, n, &T_axial, &Q_axial);
-      T_i = T_axial * thrust_scale_i_.head<N>();
+      T_i = unit_thrust_scale_ ? T_axial : Arr(T_axial * thrust_scale_i_.head<N>());
       Q_i = Q_axial;
       dT_inflow = T_i - T0_i;
     }

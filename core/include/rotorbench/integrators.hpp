@@ -39,7 +39,10 @@ void rk4Step(F&& f, Vec& x, double h) {
 /// Model::liveStateDim) the result is the same bit for bit, with less arithmetic per stage.
 template <int D, class Vec, class F>
 void rk4StepHead(F&& f, Vec& x, double h) {
-  Vec k1, k2, k3, k4, y = x;  // y keeps x's constant tail
+  Vec k1, k2, k3, k4, y;
+  static_assert(Vec::SizeAtCompileTime != Eigen::Dynamic, "fixed-size state vectors only");
+  constexpr int kTail = int(Vec::SizeAtCompileTime) - D;
+  if constexpr (kTail > 0) y.template tail<kTail>() = x.template tail<kTail>();  // x's constant tail
   f(x, &k1);
   y.template head<D>() = x.template head<D>() + 0.5 * h * k1.template head<D>();
   f(y, &k2);

@@ -162,6 +162,7 @@ class Model {
   double inv_rotor_inertia_ = 0.0;
   bool gimbal_ = false, ground_effect_ = false, pmsm_ = false, instant_ = false, any_rotor_effect_ = false;
   bool climb_inflow_ = false, rotor_drag_ = false;
+  bool unit_thrust_scale_ = true;  ///< every rotor's thrust_scale is 1 (no per-rotor scaling)
   // Per-rotor constants in rotor order and the motor's coefficients, so that the step reads them
   // straight and divides nothing: kT times the rotor's thrust_scale [N/(rad/s)^2], thrust_scale
   // [-], hub position in body FRD [m], spin (+1 ccw, -1 cw). Zero past n_rotors.
