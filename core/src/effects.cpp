@@ -253,8 +253,8 @@ int AxialRotorModel::buildDescentTable() {
   descent_intervals = 0;
   if (!(K > 0.0 && inflow_static > 0.0)) return 0;  // init has not succeeded
   // Chebyshev nodes of the first kind in s in [-1, 1]: interpolation there is within a factor of
-  // about 2 of the best polynomial of its degree. The Vandermonde matrix at them is well
-  // conditioned at degree 7 (coefficients of beta ~ 1 come out to about 1e-15).
+  // about 2 of the best polynomial of its degree. The Vandermonde matrix at them has condition
+  // number 257 at degree 7, so monomial coefficients lose little; the check below measures it.
   Eigen::Matrix<double, n, 1> s_node;
   Eigen::Matrix<double, n, n> V;
   for (int k = 0; k < n; ++k) {
@@ -278,19 +278,20 @@ int AxialRotorModel::buildDescentTable() {
     for (int k = 0; k < n; ++k)
       if (!root_beta(x0_at(s_node[k]), &beta_node[k])) return descent_intervals;
     const Eigen::Matrix<double, n, 1> coef = lu.solve(beta_node);
-    for (int j = 0; j < n; ++j) descent_beta[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] = coef[j];
+    std::array<double, n>& poly = descent_beta[static_cast<std::size_t>(i)];
+    for (int j = 0; j < n; ++j) poly[static_cast<std::size_t>(j)] = coef[j];
     // Check between the nodes and at both ends, where an interpolant errs most: thrust within
     // 1e-12 relative and torque within 1e-12 of kQ w^2 (its profile part), at w = 1.
-    descent_intervals = i + 1;
     for (int j = 0; j <= 32; ++j) {
-      const double s = -1.0 + j / 16.0, x0 = x0_at(s);
+      const double s = -1.0 + j / 16.0;
       double beta = 0.0, Q_ref = 0.0, Q_tab = 0.0;
-      if (!root_beta(x0, &beta)) return descent_intervals = i;
+      if (!root_beta(x0_at(s), &beta)) return descent_intervals;
       const double T_ref = bladeThrust<double>(*this, 1.0, beta * inflow_static, &Q_ref);
-      const double T_tab = bladeThrust<double>(*this, 1.0, betaPolynomial(descent_beta[static_cast<std::size_t>(i)], s) * inflow_static, &Q_tab);
+      const double T_tab = bladeThrust<double>(*this, 1.0, betaPolynomial(poly, s) * inflow_static, &Q_tab);
       if (!(std::fabs(T_tab - T_ref) <= 1e-12 * T_ref && std::fabs(Q_tab - Q_ref) <= 1e-12 * kQ))
-        return descent_intervals = i;
+        return descent_intervals;
     }
+    descent_intervals = i + 1;
   }
   return descent_intervals;
 }

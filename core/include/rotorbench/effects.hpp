@@ -89,9 +89,10 @@ struct AxialRotorModel {
   std::string init(double kT_, double kQ_, double diameter_m, double pitch_m_, double rho_);
   /// Tabulate beta(x0) over the vortex-ring range of x0 (after init): a descent at x0 in the
   /// table costs one polynomial instead of the Newton iterations. The table stops at the first
-  /// interval whose polynomial departs from the Newton root by more than 1e-12 (relative in T
-  /// and in Q) or that reaches x = V_c / v_h = -2, where the vortex-ring fit joins the windmill
-  /// branch with a jump; beyond it Newton as before. Returns the number of intervals.
+  /// interval whose polynomial departs from the Newton root by more than 1e-12 (thrust relative
+  /// to itself, torque relative to kQ w^2) at points between its nodes, or that reaches
+  /// x = V_c / v_h = -2, where the vortex-ring fit joins the windmill branch with a jump;
+  /// beyond it Newton as before. Returns the number of intervals (0 before a successful init).
   int buildDescentTable();
   /// Thrust [N] and drag torque [N m] at rotor speed w [rad/s] and axial velocity V_c [m/s]
   /// (+ along the thrust direction -z_B: climbing). Climb in closed form, descent from the
