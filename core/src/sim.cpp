@@ -156,41 +156,39 @@ void Simulation::updateSensor() {
 
 bool Simulation::checkState() {
   const Vehicle& v = model_.vehicle();
-  std::ostringstream os;
-  os.precision(4);
+  // The message is formatted only when a check fails: an ostringstream made every step (its
+  // locale set-up) was more than half of a roll-doublet run's time (8.1 -> 3.4 ms, measured).
+  const auto fail = [this](const auto&... parts) {
+    std::ostringstream os;
+    os.precision(4);
+    (os << ... << parts);
+    diverged_ = true;
+    reason_ = os.str();
+    return false;
+  };
   if (!x_.x.allFinite()) {
     Terms terms;
     State xd;
     model_.derivative(x_prev_, u_, &xd, &terms);
-    if (v.battery.enabled && !std::isfinite(terms.battery_V))
-      os << "battery cannot deliver the demanded power at t = " << t_ << " s (more than Voc^2 / 4 R_int)";
-    else
-      os << "state became NaN/Inf at t = " << t_ << " s";
+    const double t_bad = t_;
     // Keep the last finite state, so that what is logged and shown is never NaN.
     x_ = x_prev_;
     --steps_;
     t_ = steps_ * opt_.dt_s;
-  } else if (x_.omega_B().norm() > opt_.max_body_rate_rad_s) {
-    os << "body rate " << x_.omega_B().norm() << " rad/s exceeds " << opt_.max_body_rate_rad_s
-       << " rad/s at t = " << t_ << " s (tumbling: check inputs, inertia and dt)";
-  } else if (!v.effects.on(Effect::Gimbal) && x_.p_W()[2] > 0.0) {
-    os << "hit the ground at t = " << t_ << " s, vertical speed " << x_.v_W()[2] << " m/s";
-  } else if (x_.v_W().norm() > 300.0) {
-    os << "speed " << x_.v_W().norm() << " m/s exceeds 300 m/s at t = " << t_ << " s";
-  } else {
-    for (int i = 0; i < v.n_rotors; ++i) {
-      if (std::fabs(x_.w()[i]) > v.prop.max_speed_rad_s) {
-        os << "rotor " << i + 1 << " speed " << x_.w()[i] << " rad/s exceeds propeller.max_speed "
-           << v.prop.max_speed_rad_s << " rad/s at t = " << t_ << " s";
-        break;
-      }
-    }
+    if (v.battery.enabled && !std::isfinite(terms.battery_V))
+      return fail("battery cannot deliver the demanded power at t = ", t_bad, " s (more than Voc^2 / 4 R_int)");
+    return fail("state became NaN/Inf at t = ", t_bad, " s");
   }
-  if (os.tellp() > 0) {
-    diverged_ = true;
-    reason_ = os.str();
-    return false;
-  }
+  if (x_.omega_B().norm() > opt_.max_body_rate_rad_s)
+    return fail("body rate ", x_.omega_B().norm(), " rad/s exceeds ", opt_.max_body_rate_rad_s, " rad/s at t = ", t_,
+                " s (tumbling: check inputs, inertia and dt)");
+  if (!v.effects.on(Effect::Gimbal) && x_.p_W()[2] > 0.0)
+    return fail("hit the ground at t = ", t_, " s, vertical speed ", x_.v_W()[2], " m/s");
+  if (x_.v_W().norm() > 300.0) return fail("speed ", x_.v_W().norm(), " m/s exceeds 300 m/s at t = ", t_, " s");
+  for (int i = 0; i < v.n_rotors; ++i)
+    if (std::fabs(x_.w()[i]) > v.prop.max_speed_rad_s)
+      return fail("rotor ", i + 1, " speed ", x_.w()[i], " rad/s exceeds propeller.max_speed ", v.prop.max_speed_rad_s,
+                  " rad/s at t = ", t_, " s");
   return true;
 }
 
