@@ -203,6 +203,8 @@ double descentBeta(const AxialRotorModel& m, double t) {
   return betaPolynomial(m.descent_beta[static_cast<std::size_t>(i)], 2.0 * (t - i) - 1.0);
 }
 
+// Descent thrust and torque: from the descent table where x0 = V_c / (v_h0 w) lies in it, else
+// from the Newton root, else (no root) at the jump.
 double descentThrust(const AxialRotorModel& m, double w, double Vc, double* Q_out) {
   if (!(m.K * w > 0.0)) {  // a stopped rotor: no thrust, and G' = 0
     *Q_out = 0.0;
