@@ -27,7 +27,7 @@ find_package(Ceres 2.1 REQUIRED)
 add_compile_options(-Wall -Wextra -Wpedantic)
 
 # x86-64-v2 rather than the first x86-64 (SSE2): the SSE4.1 blends, rounding and tests on the
-# model's rotor arrays take 4-5 % off an all-effects RK4 step (measured, A/B). It changes no
+# model's rotor arrays take 3-5 % off an all-effects RK4 step (measured, A/B). It changes no
 # data layout (Eigen keeps 16-byte alignment up to SSE4.2), so the Debian libraries link as
 # they are. -DROTORBENCH_X86_64_V2=OFF for an older CPU; other architectures are not affected.
 if(ROTORBENCH_X86_64_V2 AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")

@@ -428,7 +428,8 @@ TEST(Model, SpecialisedPathsEqualTheGeneralPath) {
       }
     }
   }
-  // The general body for everything either specialisation leaves out.
+  // Each rotor or body effect moves a vehicle from the lean body to the plain one; what the
+  // plain one leaves out takes the general body.
   for (const Effect e : {Effect::ClimbInflow, Effect::GroundEffect, Effect::RotorDrag, Effect::BodyDrag}) {
     Vehicle v = rbtest::quadX();
     v.effects.set(e, true);
@@ -442,7 +443,7 @@ TEST(Model, SpecialisedPathsEqualTheGeneralPath) {
     return m.path();
   };
   Vehicle gimbal = rbtest::quadX(), battery = rbtest::quadX(MotorModel::Pmsm, InputKind::Voltage),
-          inductive = battery, tilted = rbtest::quadX(), tri = rbtest::quadX();
+          inductive = battery, tilted = rbtest::quadX(), tri = rbtest::quadX();  // inductive: no battery
   gimbal.effects.set(Effect::Gimbal, true);
   battery.battery = BatteryParams{true, 4, 4.2, 3.3, 0.02, 7200.0, 1.0};
   inductive.motor.inductance_H = 1e-5;
