@@ -346,6 +346,39 @@ TEST(DiagReplaySynthetic, TimeOffsetShiftsTheSpeeds) {
   }
 }
 
+// A latency fit differences the residuals in the offset around zero, so they must be continuous
+// there: a dropout in the logged speeds (telemetry gaps, the log's ends) must not move which rows
+// are predicted when the offset moves by a hair, or the fit reads a jump of whole smoothing
+// windows as a slope and never leaves zero.
+TEST(DiagReplaySynthetic, TimeOffsetIsSmoothAcrossSpeedDropouts) {
+  const rb::Vehicle v = rb::loadVehicle("crazyflie21_brushed");
+  rb::LogData log = threeAxis(v);
+  for (int i = 1; i <= 4; ++i)
+    for (std::size_t k = 300; k < 310; ++k) log.data.at("w" + std::to_string(i))[k] = NAN;
+  rb::diag::EquationErrorReplay replay(log, v.n_rotors);
+  Prediction at0, at_eps, at_1ms;
+  replay.evaluate(model(v), &at0);
+  replay.setTimeOffset(1e-9);
+  replay.evaluate(model(v), &at_eps);
+  replay.setTimeOffset(1e-3);
+  replay.evaluate(model(v), &at_1ms);
+  const std::vector<double>& p0 = at0.predicted.at("pdot");
+  const std::vector<double>& pe = at_eps.predicted.at("pdot");
+  const std::vector<double>& pm = at_1ms.predicted.at("pdot");
+  double max_eps = 0.0, max_1ms = 0.0;
+  for (std::size_t k = 0; k < p0.size(); ++k) {
+    ASSERT_EQ(std::isfinite(p0[k]), std::isfinite(pe[k])) << "row " << k;
+    ASSERT_EQ(std::isfinite(p0[k]), std::isfinite(pm[k])) << "row " << k;
+    if (!std::isfinite(p0[k])) continue;
+    max_eps = std::max(max_eps, std::fabs(pe[k] - p0[k]));
+    max_1ms = std::max(max_1ms, std::fabs(pm[k] - p0[k]));
+  }
+  std::printf("largest pdot change: %.3g rad/s^2 for 1 ns, %.3g rad/s^2 for 1 ms\n", max_eps, max_1ms);
+  // Linear in the offset to first order: 1 ns moves it a millionth of what 1 ms does (10x slack).
+  EXPECT_GT(max_1ms, 0.0);
+  EXPECT_LT(max_eps, 1e-5 * max_1ms);
+}
+
 namespace {
 
 // A centred moving average of half-width half_s, subtracted: what remains is the content above

@@ -146,7 +146,9 @@ TEST(IndependentBench, CiSubsetIsRightCaseByCase) {
     EXPECT_TRUE(c.correct) << c.spec.id << ": expected '" << c.spec.expected << "', named '" << c.top_effect << "' + motor '"
                            << c.motor_effect << "'";
     EXPECT_EQ(c.spec.set, CaseSet::Tuning);
-    if (!c.spec.expected.empty()) EXPECT_GT(c.shrink_pct, 20.0) << c.spec.id;
+    if (!c.spec.expected.empty()) {
+      EXPECT_GT(c.shrink_pct, 20.0) << c.spec.id;
+    }
   }
 }
 

@@ -133,10 +133,16 @@ ChannelGap channelGap(const Channel& c, const GapMetrics& before, const GapMetri
 
 // The channels of `from` added to `to`, log by log (the rotor speeds of an output-error replay
 // beside the body channels of an equation-error one; both are on the logs' rows).
-void mergeInto(const std::vector<Prediction>& from, std::vector<Prediction>* to) {
+// The rotor speeds of a motor replay into the airframe replay's predictions. Only those: the
+// motor replay also predicts the body channels (from its own, predicted rotor speeds), and an
+// az from there in place of the equation-error az would credit a motor parameter with what is
+// the thrust of the rotor speeds it got wrong.
+void mergeRotorSpeeds(const std::vector<Prediction>& from, std::vector<Prediction>* to) {
   for (std::size_t i = 0; i < from.size() && i < to->size(); ++i) {
-    for (const auto& [ch, v] : from[i].measured) (*to)[i].measured[ch] = v;
-    for (const auto& [ch, v] : from[i].predicted) (*to)[i].predicted[ch] = v;
+    for (const auto& [ch, v] : from[i].measured)
+      if (ch.isRotorSpeed()) (*to)[i].measured[ch] = v;
+    for (const auto& [ch, v] : from[i].predicted)
+      if (ch.isRotorSpeed()) (*to)[i].predicted[ch] = v;
   }
 }
 
@@ -265,7 +271,7 @@ struct Context {
       if (!predict(part, value, on_holdout, &motor)) return false;
       part.needs = Needs::Airframe;
       if (!predict(part, value, on_holdout, out)) return false;
-      mergeInto(motor, out);
+      mergeRotorSpeeds(motor, out);
       return true;
     }
     Vehicle v = nominal;
@@ -339,8 +345,8 @@ bool candidateNominal(Context& ctx, const Candidate& c, const std::vector<Channe
     if (!candidateNominal(ctx, motor, channelsOf(Needs::Motor, Prediction{}, ctx.n_rotors), nominal_train, nominal_hold, cr))
       return false;
     std::vector<Prediction> train = ctx.train_nominal, hold = ctx.hold_nominal;
-    mergeInto(*nominal_train, &train);
-    mergeInto(*nominal_hold, &hold);
+    mergeRotorSpeeds(*nominal_train, &train);
+    mergeRotorSpeeds(*nominal_hold, &hold);
     *nominal_train = std::move(train);
     *nominal_hold = std::move(hold);
   } else {
@@ -447,6 +453,12 @@ bool judgeHeldout(Context& ctx, const Candidate& c, const std::vector<Channel>& 
   return true;
 }
 
+std::string channelNames(const std::vector<Channel>& cs) {
+  std::string names;
+  for (const Channel& c : cs) names += (names.empty() ? "" : ", ") + c.name();
+  return names;
+}
+
 // Stage 5: the verdict and its reason. Not identifiable: parameters undetermined (ill
 // conditioned, or a sigma over ten scales) or a switch that changes nothing; supported: closes
 // at least 15 % of the held-out gap above the noise floor with a significant change.
@@ -483,6 +495,14 @@ void judge(const Candidate& c, const FitOutcome& fit, double cost_off, const Est
                  (c.needs == Needs::Motor ? " % of the rotor speeds (below " + fmt("%.2g", th.min_speed_pct)
                                           : " % of the flight's torque or of the weight (below " + fmt("%.2g", th.min_effect_pct)) +
                  " %)";
+  } else if (closed >= th.supported_share && (e.significant || !e.at_bound.empty()) && !cr->harmed.empty()) {
+    // The right effect brings every channel it acts on closer; one that helps some channels and
+    // makes another with a real gap of its own worse is a compromise between unlike errors (a
+    // common motor scale fitted to motors that differ from each other, a yaw-torque change that
+    // the rotor speeds want and the yaw rate does not).
+    cr->verdict = Verdict::NotSupported;
+    cr->reason = "closes " + fmt("%.0f", 100.0 * closed) + " % of the held-out gap above the noise floor, but makes " +
+                 channelNames(cr->harmed) + " worse: the channels disagree on the change, so it is not this effect";
   } else if (closed >= th.supported_share && (e.significant || !e.at_bound.empty())) {
     cr->verdict = Verdict::Supported;
     cr->reason = "closes " + fmt("%.0f", 100.0 * closed) + " % of the held-out gap above the noise floor";
@@ -494,11 +514,8 @@ void judge(const Candidate& c, const FitOutcome& fit, double cost_off, const Est
   // A bound is not an uncertainty: there the data want more than the library allows.
   if (!e.at_bound.empty() && cr->verdict != Verdict::NotIdentifiable)
     cr->reason += "; fitted at its bound (" + e.at_bound + "): the data want more than the library allows";
-  if (!cr->harmed.empty()) {
-    std::string names;
-    for (const Channel& h : cr->harmed) names += (names.empty() ? "" : ", ") + h.name();
-    cr->reason += "; makes " + names + " worse";
-  }
+  if (!cr->harmed.empty() && cr->reason.find(" worse") == std::string::npos)
+    cr->reason += "; makes " + channelNames(cr->harmed) + " worse";
 }
 
 // One candidate through the stages above: nominal replays, fit on training data, estimates,

@@ -117,6 +117,28 @@ bool locate(const std::vector<double>& t, double tq, std::size_t* j, double* fra
 
 double lerp(const std::vector<double>& y, std::size_t j, double f) { return y[j] + f * (y[j + 1] - y[j]); }
 
+// y with every run of non-finite samples replaced by the straight line between its finite
+// neighbours in time, and the runs before the first and after the last finite sample by those
+// samples (all NaN if y has none).
+std::vector<double> bridgeGaps(const std::vector<double>& t, const std::vector<double>& y) {
+  std::vector<double> out = y;
+  const std::size_t N = y.size();
+  std::size_t prev = N;  // last finite index seen
+  for (std::size_t k = 0; k < N; ++k) {
+    if (!std::isfinite(y[k])) continue;
+    if (prev == N) {
+      for (std::size_t m = 0; m < k; ++m) out[m] = y[k];
+    } else {
+      for (std::size_t m = prev + 1; m < k; ++m)
+        out[m] = y[prev] + (y[k] - y[prev]) * (t[m] - t[prev]) / (t[k] - t[prev]);
+    }
+    prev = k;
+  }
+  if (prev != N)
+    for (std::size_t m = prev + 1; m < N; ++m) out[m] = y[prev];
+  return out;
+}
+
 // The last row at or before tq (zero-order hold of a logged command), or false before the log.
 bool holdRow(const std::vector<double>& t, double tq, std::size_t* j) {
   const std::size_t hi =
@@ -323,18 +345,26 @@ EquationErrorReplay::EquationErrorReplay(const LogData& log, int n_rotors, const
 
   x_.resize(N);
   for (std::size_t k = 0; k < N; ++k) x_[k] = rowState(c, k, n_);
-  for (int i = 0; i < n_; ++i) w_log_[i] = *c.w[i];
+  for (int i = 0; i < n_; ++i) {
+    w_log_[i] = *c.w[i];
+    w_bridged_[i] = bridgeGaps(t_, w_log_[i]);
+  }
   setTimeOffset(o.time_offset_s);
   for (std::vector<double>& w : work_) w.resize(N);
 }
 
 void EquationErrorReplay::setTimeOffset(double time_offset_s) {
   if (!std::isfinite(time_offset_s)) throw InputError(base_.log, 0, "time_offset_s", "time_offset_s must be finite");
+  // The residuals must be smooth in the offset, or a latency fit's first difference reads a jump
+  // as a slope: the rows without a logged speed stay the same whatever the offset, and a
+  // shifted time that lands in a gap or past an end reads the bridged, end-held speeds.
+  const double t_first = t_.front(), t_last = t_.back();
   for (std::size_t k = 0; k < t_.size(); ++k) {
     std::size_t j = 0;
     double f = 0.0;
-    const bool inside = locate(t_, t_[k] - time_offset_s, &j, &f);
-    for (int i = 0; i < n_; ++i) x_[k].w()[i] = inside ? lerp(w_log_[i], j, f) : kNaN;
+    locate(t_, std::clamp(t_[k] - time_offset_s, t_first, t_last), &j, &f);
+    for (int i = 0; i < n_; ++i)
+      x_[k].w()[i] = std::isfinite(w_log_[i][k]) ? lerp(w_bridged_[i], j, f) : kNaN;
   }
 }
 

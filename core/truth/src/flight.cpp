@@ -466,6 +466,7 @@ Datasheet computeDatasheet(VehicleClass c) {
   s.capacity_Ah = d.capacity_Ah;
   s.gyro_latency_s = d.latency_s;
   s.gyro_cutoff_Hz = d.gyro_cutoff_Hz;
+  s.telemetry_delay_s = d.telemetry_delay_s;
   s.controller_rate_Hz = d.ctrl_rate_Hz;
   // Maximum speed: full duty on a full battery, with the sag of all four motors.
   const double ocv = d.cells * 4.2;

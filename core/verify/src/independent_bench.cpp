@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <stdexcept>
 
 #include "rotorbench/io/input_error.hpp"
 #include "rotorbench/io/log_csv.hpp"
@@ -146,8 +147,9 @@ IndependentCaseResult runCase(const IndependentCase& c, const IndependentOptions
     const truth::Log train = truth::fly(spec, 0), hold = truth::fly(spec, 1);
     res.magnitude = train.magnitude;
     diag::LogSet set;
-    set.train.push_back(toLogData(train, c.id + " training flight"));
-    set.holdout.push_back(toLogData(hold, c.id + " held-out flight"));
+    const double telemetry_delay_s = truth::datasheet(c.vehicle).telemetry_delay_s;
+    set.train.push_back(toLogData(train, c.id + " training flight", telemetry_delay_s));
+    set.holdout.push_back(toLogData(hold, c.id + " held-out flight", telemetry_delay_s));
     if (c.vehicle == VehicleClass::Heavy)
       for (LogData* d : {&set.train[0], &set.holdout[0]}) commandsToMotorVoltages(truth::datasheet(c.vehicle), d);
     set.split = "by flight: the second flight of the same vehicle is held out";
@@ -164,6 +166,8 @@ IndependentCaseResult runCase(const IndependentCase& c, const IndependentOptions
     for (const auto& [group, name] : r.findings) res.findings.push_back(group + ": " + name);
     res.dominant = r.dominantName();
     res.correct = strictlyRight(c, r);
+    for (const diag::CandidateResult& cr : r.ranked)
+      if (cr.name == (r.top_effect.empty() ? r.motor_effect : r.top_effect)) res.closed_pct = cr.heldout_closed_pct;
     if (res.correct && !c.expected.empty() && c.expected != "unexplained") res.shrink_pct = shrinkOf(r, c.expected);
   } catch (const std::exception& e) {
     res.error = e.what();
@@ -250,7 +254,8 @@ Vehicle datasheetVehicle(VehicleClass c) {
   return v;
 }
 
-LogData toLogData(const truth::Log& log, const std::string& file) {
+LogData toLogData(const truth::Log& log, const std::string& file, double rotor_telemetry_delay_s) {
+  if (!std::isfinite(rotor_telemetry_delay_s)) throw std::invalid_argument(file + ": rotor telemetry delay must be finite");
   LogData d;
   d.file = file;
   for (const auto& [k, val] : log.meta) d.meta.emplace_back(k, val);
@@ -259,14 +264,16 @@ LogData toLogData(const truth::Log& log, const std::string& file) {
   for (const std::string& name : log.columns) {
     const std::vector<double>& v = log.data.at(name);
     d.columns.push_back(name);
-    if (name == "t" || std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); })) {
+    const bool rotor_speed = name.size() == 2 && name[0] == 'w' && name[1] >= '1' && name[1] <= '9';
+    const double shift_s = rotor_speed ? rotor_telemetry_delay_s : 0.0;
+    if (name == "t" || (shift_s == 0.0 && std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); }))) {
       d.data[name] = v;
       continue;
     }
     alog::Series s;
     s.field = name;
     for (std::size_t k = 0; k < v.size(); ++k)
-      if (std::isfinite(v[k])) s.t_s.push_back(clock[k]), s.value.push_back(v[k]);
+      if (std::isfinite(v[k])) s.t_s.push_back(clock[k] - shift_s), s.value.push_back(v[k]);
     d.data[name] = alog::resample(s, clock);
   }
   return d;
@@ -301,16 +308,16 @@ IndependentResult runIndependentBench(const IndependentOptions& o) {
 std::string IndependentResult::table() const {
   std::string s;
   char b[320];
-  std::snprintf(b, sizeof b, "%-30s %-16s %-26s %-4s %7s %8s %-8s %6s\n", "case", "expected", "named", "ok", "shrink",
-                "size", "dominant", "s");
+  std::snprintf(b, sizeof b, "%-30s %-16s %-26s %-4s %7s %7s %8s %-8s %6s\n", "case", "expected", "named", "ok", "closed",
+                "shrink", "size", "dominant", "s");
   s += b;
   for (const IndependentCaseResult& c : cases) {
     std::string named = c.top_effect.empty() ? "(none)" : c.top_effect;
     if (!c.motor_effect.empty()) named += " +m " + c.motor_effect;
     if (!c.error.empty()) named = "error";
-    std::snprintf(b, sizeof b, "%-30s %-16s %-26s %-4s %6.0f%% %8.3g %-8s %6.2f\n", c.spec.id.c_str(),
+    std::snprintf(b, sizeof b, "%-30s %-16s %-26s %-4s %6.0f%% %6.0f%% %8.3g %-8s %6.2f\n", c.spec.id.c_str(),
                   c.spec.expected.empty() ? "(none)" : c.spec.expected.c_str(), named.c_str(), c.correct ? "yes" : "NO",
-                  c.shrink_pct, c.magnitude, c.dominant.c_str(), c.seconds);
+                  c.closed_pct, c.shrink_pct, c.magnitude, c.dominant.c_str(), c.seconds);
     s += b;
     if (!c.error.empty()) s += "    " + c.error + "\n";
   }

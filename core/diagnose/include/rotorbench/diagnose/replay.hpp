@@ -105,6 +105,7 @@ class EquationErrorReplay {
   std::vector<double> t_;
   std::vector<State> x_;  // logged states, rotor speeds at t - time offset
   std::vector<double> w_log_[kMaxRotors];  // rotor speeds as logged
+  std::vector<double> w_bridged_[kMaxRotors];  // the same, gaps bridged linearly, ends held
   detail::LocalQuadratic sg_;
   int n_ = 0;
   double smoothing_s_ = 0.0;

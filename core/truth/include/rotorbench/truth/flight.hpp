@@ -99,6 +99,9 @@ struct Datasheet {
   int cells = 0;
   double cell_full_V = 0.0, internal_resistance_ohm = 0.0, capacity_Ah = 0.0;
   double gyro_latency_s = 0.0, gyro_cutoff_Hz = 0.0;  ///< the FC's gyro transport delay and (biquad) low-pass cutoff
+  /// Transport delay of the ESC's rotor-speed telemetry: a logged speed is the rotor's that long
+  /// before its row's time.
+  double telemetry_delay_s = 0.0;
   double controller_rate_Hz = 0.0;
 };
 Datasheet datasheet(VehicleClass c);

@@ -43,8 +43,10 @@ const std::vector<IndependentCase>& independentCases();
 Vehicle datasheetVehicle(truth::VehicleClass c);
 
 /// A truth flight as the engine's log: every stream interpolated onto the gyro's clock, as the
-/// autopilot-log import does, left empty across its gaps.
-LogData toLogData(const truth::Log& log, const std::string& file);
+/// autopilot-log import does, left empty across its gaps. The rotor speeds w1..w4 are put back
+/// by the telemetry's transport delay (the datasheet's), so that each row's speed is the rotor's
+/// at the row's time, as a log reader corrects a stream of known latency.
+LogData toLogData(const truth::Log& log, const std::string& file, double rotor_telemetry_delay_s = 0.0);
 
 struct IndependentOptions {
   std::vector<CaseSet> sets = {CaseSet::Tuning};  ///< which sets to run
@@ -62,6 +64,7 @@ struct IndependentCaseResult {
   std::vector<std::string> findings;  ///< "group: candidate"
   bool correct = false;            ///< strict: see IndependentResult
   double shrink_pct = 0.0;         ///< held-out RMSE reduction of the dominant channel by the named effect
+  double closed_pct = 0.0;         ///< share of the held-out gap above the noise floor the named effect closes
   std::string dominant;
   std::string error;               ///< a flight or diagnosis that failed (counted wrong)
   double seconds = 0.0;            ///< the diagnosis alone
