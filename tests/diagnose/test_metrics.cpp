@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <random>
 
@@ -303,6 +304,39 @@ bool has(const Regimes& r, const std::string& label) {
 }
 
 }  // namespace
+
+// A 100 Hz stream with white noise, stamped 2.3 ms off the rows and interpolated linearly onto a
+// jittered 500 Hz clock, as a log import puts rotor-speed telemetry beside the gyro: every row
+// next to a sample blends two samples, so the rows alone show a fraction of the noise.
+TEST(StreamNoise, RecoversTheNoiseAndRateOfAStreamInterpolatedOntoFasterRows) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 4.0);
+  std::uniform_real_distribution<double> jitter(-2e-4, 2e-4);
+  std::vector<double> ts, ys;
+  for (int k = 0; k < 2000; ++k) {
+    const double t = 0.0023 + 0.01 * k;
+    ts.push_back(t);
+    ys.push_back(2000.0 + 150.0 * std::sin(2.0 * 3.14159265358979 * 2.0 * t) + noise(rng));
+  }
+  std::vector<double> rows, y;
+  for (int k = 0; k < 9950; ++k) {
+    const double t = 0.01 + 0.002 * k + jitter(rng);
+    std::size_t j = 0;
+    while (j + 2 < ts.size() && ts[j + 1] < t) ++j;
+    rows.push_back(t);
+    y.push_back(ys[j] + (ys[j + 1] - ys[j]) * (t - ts[j]) / (ts[j + 1] - ts[j]));
+  }
+  const StreamNoise sn = streamNoise(rows, y);
+  std::printf("stream noise %.3f (true 4), rate %.1f Hz (true 100); the rows' own noise floor %.3f\n", sn.sigma,
+              sn.rate_Hz, noiseFloor(rows, y));
+  EXPECT_NEAR(sn.sigma, 4.0, 0.4);
+  EXPECT_NEAR(sn.rate_Hz, 100.0, 5.0);
+  EXPECT_LT(noiseFloor(rows, y), 0.5 * 4.0);  // why the stream's own samples are needed
+  // Sampled on every row, a stream is its own noise floor at the row rate.
+  const StreamNoise raw = streamNoise(ts, ys);
+  EXPECT_NEAR(raw.sigma, noiseFloor(ts, ys), 1e-12);
+  EXPECT_NEAR(raw.rate_Hz, 100.0, 0.1);
+}
 
 TEST(Regimes, LabelsEachSegmentOfAKnownFlight) {
   const std::vector<double> t = timeAxis(1000, 100.0);

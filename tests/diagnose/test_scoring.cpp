@@ -169,5 +169,21 @@ TEST(Scoring, EffectSizeRelativeToTheFlight) {
   EXPECT_LT(e.relative_pct, Thresholds{}.min_effect_pct);
 }
 
+// The noise of the logged rotor speeds in a prediction, on literal numbers: two rotors of
+// 4 rad/s noise at 100 Hz, gains 0.16 and -0.16 rad/s^2 per rad/s, a 0.05 s window (n = 5):
+// sqrt(2 * 16 * 0.0256 * w / 5) with w = 6/5 for an angular acceleration, 9/4 for a force; a
+// rate gain adds 12 / (h^2 n (n^2 - 1)) per rotor; a rotor of unknown noise adds nothing.
+TEST(Scoring, SpeedNoiseFloorPropagatesTheTelemetryNoiseThroughTheSmoothing) {
+  const std::vector<StreamNoise> speed = {{4.0, 100.0}, {4.0, 100.0}, {NAN, NAN}};
+  const std::vector<double> gain = {0.16, -0.16, 1.0}, none = {0.0, 0.0, 0.0};
+  EXPECT_NEAR(speedNoiseFloor(gain, none, 1.2, speed, 0.05), std::sqrt(2.0 * 16.0 * 0.0256 * 1.2 / 5.0), 1e-12);
+  EXPECT_NEAR(speedNoiseFloor(gain, none, 2.25, speed, 0.05), std::sqrt(2.0 * 16.0 * 0.0256 * 2.25 / 5.0), 1e-12);
+  const std::vector<double> rate = {1e-3, 0.0, 0.0};
+  const double slope2 = 12.0 / (0.01 * 0.01 * 5.0 * 24.0);
+  EXPECT_NEAR(speedNoiseFloor(none, rate, 1.2, speed, 0.05), std::sqrt(16.0 * 1e-6 * slope2), 1e-12);
+  // A window shorter than three samples counts as three.
+  EXPECT_NEAR(speedNoiseFloor(gain, none, 1.2, speed, 0.001), std::sqrt(2.0 * 16.0 * 0.0256 * 1.2 / 3.0), 1e-12);
+}
+
 }  // namespace
 }  // namespace rb::diag

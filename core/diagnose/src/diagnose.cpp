@@ -68,11 +68,38 @@ std::vector<Channel> channelsOf(Needs n, const Prediction& sample, int n_rotors)
   return out;
 }
 
+// Sensitivity of an equation-error channel to each rotor's logged speed and its rate of change
+// at the flight's mean speeds: rotor i's thrust kT s_i w^2 along -z_B at r_i and drag torque
+// kQ w^2 about z_B, through J^-1 for the angular accelerations and 1 / m for az; the
+// rotor-acceleration torque spin_i J_r dw_i/dt when the model has it.
+void speedGains(const Vehicle& v, const Channel& c, const std::vector<double>& w_mean, std::vector<double>* value,
+                std::vector<double>* rate) {
+  value->assign(w_mean.size(), 0.0);
+  rate->assign(w_mean.size(), 0.0);
+  const bool accel = c.quantity() == Quantity::BodyRateDot, force_z = c.quantity() == Quantity::SpecificForce && c.index() == 2;
+  if (!accel && !force_z) return;
+  const Eigen::Matrix3d J_inv = v.J_B_kg_m2.inverse();
+  for (std::size_t i = 0; i < w_mean.size(); ++i) {
+    const RotorGeometry& g = v.rotors[i];
+    const double dT = 2.0 * v.prop.kT_N_s2 * g.thrust_scale * w_mean[i];
+    if (force_z) {
+      (*value)[i] = -dT / v.mass_kg;
+      continue;
+    }
+    const Eigen::Vector3d dtau_B = g.r_B_m.cross(Eigen::Vector3d(0.0, 0.0, -dT)) +
+                                   Eigen::Vector3d(0.0, 0.0, g.spin * 2.0 * v.prop.kQ_N_m_s2 * w_mean[i]);
+    (*value)[i] = (J_inv * dtau_B)[c.index()];
+    if (v.effects.on(Effect::RotorAccel))
+      (*rate)[i] = (J_inv.col(2) * (g.spin * v.prop.rotor_inertia_kg_m2))[c.index()];
+  }
+}
+
 // Noise floor of an equation-error channel: the raw sensor's noise (high-order differences of
 // the logged p, q, r or ax, ay, az) through the replay's local quadratic fit over N = W / h
-// samples. Value weights of a centred quadratic fit have sum of squares about 9 / (4 N); slope
-// weights k / (h sum k^2) have 12 / (h^2 N (N^2 - 1)).
-double equationErrorNoise(const LogData& raw, const Channel& c, double smoothing_s) {
+// samples, and in quadrature the noise the logged rotor speeds carry into the prediction
+// (scoring.hpp speedNoiseFloor). Value weights of a centred quadratic fit have sum of squares
+// about 9 / (4 N); slope weights k / (h sum k^2) have 12 / (h^2 N (N^2 - 1)).
+double equationErrorNoise(const LogData& raw, const Channel& c, double smoothing_s, const Vehicle& v) {
   // A rate derivative's noise comes from the logged rate it is differentiated from.
   const bool deriv = c.quantity() == Quantity::BodyRateDot;
   const std::string col = deriv ? Channel::rate(c.index()).name() : c.name();
@@ -81,13 +108,29 @@ double equationErrorNoise(const LogData& raw, const Channel& c, double smoothing
   const double h = (t.back() - t.front()) / static_cast<double>(raw.rows - 1);
   const double n = std::max(3.0, smoothing_s / h);
   const double gain = deriv ? std::sqrt(12.0 / (h * h * n * (n * n - 1.0))) : std::sqrt(9.0 / (4.0 * n));
-  return noiseFloor(t, raw.col(col)) * gain;
+  const double sensor = noiseFloor(t, raw.col(col)) * gain;
+  std::vector<StreamNoise> speed;
+  std::vector<double> w_mean;
+  for (int i = 0; i < v.n_rotors; ++i) {
+    const std::string w = Channel::rotorSpeed(i).name();
+    if (!raw.has(w)) return sensor;
+    speed.push_back(streamNoise(t, raw.col(w)));
+    double sum = 0.0;
+    std::size_t k = 0;
+    for (const double x : raw.col(w))
+      if (std::isfinite(x)) sum += x, ++k;
+    w_mean.push_back(k ? sum / static_cast<double>(k) : 0.0);
+  }
+  std::vector<double> value_gain, rate_gain;
+  speedGains(v, c, w_mean, &value_gain, &rate_gain);
+  const double input = speedNoiseFloor(value_gain, rate_gain, deriv ? 6.0 / 5.0 : 9.0 / 4.0, speed, smoothing_s);
+  return std::isfinite(sensor) ? std::hypot(sensor, input) : sensor;
 }
 
 // Gap of one channel over several logs: samples pooled, noise floor RMS-averaged over the logs.
 // `raws` (same order as ps) are the logs of equation-error predictions; empty for output error.
-GapMetrics pooledGap(const std::vector<Prediction>& ps, const Channel& c,
-                     const std::vector<LogData>* raws = nullptr, double smoothing_s = 0.0) {
+GapMetrics pooledGap(const std::vector<Prediction>& ps, const Channel& c, const std::vector<LogData>* raws = nullptr,
+                     double smoothing_s = 0.0, const Vehicle* nominal = nullptr) {
   std::vector<double> m, p;
   double noise2 = 0.0;
   int logs = 0;
@@ -98,7 +141,7 @@ GapMetrics pooledGap(const std::vector<Prediction>& ps, const Channel& c,
     if (im == pr.measured.end() || ip == pr.predicted.end()) continue;
     m.insert(m.end(), im->second.begin(), im->second.end());
     p.insert(p.end(), ip->second.begin(), ip->second.end());
-    const double nf = raws ? equationErrorNoise((*raws)[i], c, smoothing_s) : noiseFloor(pr.t_s, im->second);
+    const double nf = raws && nominal ? equationErrorNoise((*raws)[i], c, smoothing_s, *nominal) : noiseFloor(pr.t_s, im->second);
     if (std::isfinite(nf)) noise2 += nf * nf, ++logs;
   }
   return gapMetrics(m, p, logs ? std::sqrt(noise2 / logs) : 0.0);
@@ -188,7 +231,7 @@ struct Context {
   // Gap of held-out predictions on one channel, with the noise floor of the replay that made it.
   GapMetrics gap(const std::vector<Prediction>& ps, const Channel& c) const {
     const bool eq = !output_mode && !c.isRotorSpeed();
-    return pooledGap(ps, c, eq ? &holdout : nullptr, o.smoothing_s);
+    return pooledGap(ps, c, eq ? &holdout : nullptr, o.smoothing_s, &nominal);
   }
 
   // Output error of a vehicle on the training or held-out logs, driven by the measured speeds.
@@ -582,7 +625,7 @@ std::size_t fitStride(const LogSet& data, const DiagnoseOptions& o) {
 // normalisation and fit weight and the dominant channel.
 void nominalEquationGap(Context& ctx, const LogSet& data, DiagnosisResult* res) {
   for (const Channel& c : channelsOf(Needs::Airframe, ctx.hold_nominal[0], ctx.n_rotors)) {
-    const GapMetrics g = pooledGap(ctx.hold_nominal, c, &data.holdout, ctx.o.smoothing_s);
+    const GapMetrics g = pooledGap(ctx.hold_nominal, c, &data.holdout, ctx.o.smoothing_s, &ctx.nominal);
     res->nominal.push_back(channelGap(c, g, g));
     ctx.weigh(c, ctx.train_nominal, g.noise_floor);
   }

@@ -172,6 +172,76 @@ double noiseFloor(const std::vector<double>& t_s, const std::vector<double>& y) 
   return std::sqrt(var / static_cast<double>(z.size() - 1));
 }
 
+StreamNoise streamNoise(const std::vector<double>& t_s, const std::vector<double>& y) {
+  requireSize(y, t_s.size(), "signal");
+  StreamNoise out{kNaN, kNaN};
+  const std::size_t N = y.size();
+  double scale = 0.0, span = 0.0;
+  std::size_t rows = 0;
+  for (std::size_t i = 0; i < N; ++i) {
+    if (!finite(y[i])) continue;
+    scale = std::max(scale, std::fabs(y[i]));
+    ++rows;
+    if (i > 0 && finite(y[i - 1])) span += t_s[i] - t_s[i - 1];
+  }
+  if (rows < 6 || !(span > 0.0)) return out;
+  // Straight runs: two or more consecutive row intervals on one line (a slower stream
+  // interpolated onto the rows). Each is kept as its first row and slope.
+  struct Line {
+    double t0, y0, slope;
+    std::size_t first, last;  // rows
+  };
+  std::vector<Line> lines;
+  const double tol = 1e-9 * std::max(scale, 1e-300);
+  std::size_t in_lines = 0, intervals = 0;
+  std::size_t a = 0;  // first row of the current run
+  double run_slope = kNaN;
+  const auto close_run = [&](std::size_t last) {
+    if (last >= a + 2 && finite(run_slope)) {
+      lines.push_back({t_s[a], y[a], run_slope, a, last});
+      in_lines += last - a;
+    }
+  };
+  for (std::size_t i = 0; i + 1 < N; ++i) {
+    if (!finite(y[i]) || !finite(y[i + 1]) || !(t_s[i + 1] > t_s[i])) {
+      close_run(i);
+      a = i + 1;
+      run_slope = kNaN;
+      continue;
+    }
+    ++intervals;
+    const double sl = (y[i + 1] - y[i]) / (t_s[i + 1] - t_s[i]);
+    if (finite(run_slope) && std::fabs(sl - run_slope) * (t_s[i + 1] - t_s[i]) <= tol) continue;
+    close_run(i);
+    a = i;
+    run_slope = sl;
+  }
+  close_run(N - 1);
+  // A stream logged on every row: its own noise floor at the row rate.
+  if (intervals == 0 || static_cast<double>(in_lines) < 0.5 * static_cast<double>(intervals)) {
+    out.sigma = noiseFloor(t_s, y);
+    out.rate_Hz = static_cast<double>(rows) / span;
+    return out;
+  }
+  // The stream's samples are where neighbouring lines meet (its knots may fall between rows, so
+  // no row holds them; a row next to one is a blend of two samples with less noise than either).
+  std::vector<double> tk, yk;
+  for (std::size_t k = 0; k + 1 < lines.size(); ++k) {
+    const Line& A = lines[k];
+    const Line& B = lines[k + 1];
+    const double ds = A.slope - B.slope;
+    if (std::fabs(ds) * (t_s[B.first] - t_s[A.last] + 1e-300) <= tol || B.first > A.last + 2) continue;  // parallel or a gap
+    const double tx = (B.y0 - A.y0 + A.slope * A.t0 - B.slope * B.t0) / ds;
+    if (tx < t_s[A.first] || tx > t_s[B.last]) continue;
+    tk.push_back(tx);
+    yk.push_back(A.y0 + A.slope * (tx - A.t0));
+  }
+  if (yk.size() < 6) return out;
+  out.sigma = noiseFloor(tk, yk);
+  out.rate_Hz = static_cast<double>(yk.size()) / span;
+  return out;
+}
+
 namespace {
 
 constexpr double kHoverVz_m_s = 0.3, kClimbVz_m_s = 0.5;

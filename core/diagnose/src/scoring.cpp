@@ -37,6 +37,19 @@ double closedShare(const std::vector<ChannelGap>& gaps, const std::map<Channel, 
   return reducible > 0.0 ? closed / reducible : NAN;
 }
 
+double speedNoiseFloor(const std::vector<double>& value_gain, const std::vector<double>& rate_gain,
+                       double value_weights, const std::vector<StreamNoise>& speed, double smoothing_s) {
+  double s2 = 0.0;
+  for (std::size_t i = 0; i < speed.size(); ++i) {
+    const StreamNoise& w = speed[i];
+    if (!std::isfinite(w.sigma) || !(w.rate_Hz > 0.0)) continue;
+    const double n = std::max(3.0, smoothing_s * w.rate_Hz), h = 1.0 / w.rate_Hz;
+    const double g = i < value_gain.size() ? value_gain[i] : 0.0, gr = i < rate_gain.size() ? rate_gain[i] : 0.0;
+    s2 += w.sigma * w.sigma * (g * g * value_weights / n + gr * gr * 12.0 / (h * h * n * (n * n - 1.0)));
+  }
+  return std::sqrt(s2);
+}
+
 AxisGroup axisGroupOf(const Channel& c) {
   switch (c.quantity()) {
     case Quantity::BodyRate:

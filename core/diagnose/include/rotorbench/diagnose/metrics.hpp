@@ -39,6 +39,19 @@ GapMetrics gapMetrics(const Prediction& p, const Channel& channel);
 /// Needs two windows of k + 1 consecutive usable samples, else NaN.
 double noiseFloor(const std::vector<double>& t_s, const std::vector<double>& y);
 
+/// A logged stream slower than the log's rows, interpolated linearly onto them (rotor-speed
+/// telemetry at 100 Hz in a 500 Hz log). Its own samples are where the straight runs of the
+/// interpolated series meet (they may fall between rows; a row beside one blends two samples
+/// and has less noise than either, which would hide most of it from noiseFloor). `sigma` is
+/// noiseFloor over those samples, `rate_Hz` their count per second of finite log. A series with
+/// no straight runs over most of its rows is a stream logged on every row: its noiseFloor and
+/// the row rate. NaN when fewer than six samples are found.
+struct StreamNoise {
+  double sigma = 0.0;
+  double rate_Hz = 0.0;
+};
+StreamNoise streamNoise(const std::vector<double>& t_s, const std::vector<double>& y);
+
 /// Per-sample flight-regime masks (1 = in the regime), in this order when their channels exist:
 ///   "hover"    |vz| < 0.3 m/s and, if p, q, r are logged, |omega| < 0.3 rad/s;
 ///   "climb"    vz < -0.5 m/s (NED: up is negative);   "descent"  vz > 0.5 m/s;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "rotorbench/diagnose/candidates.hpp"
+#include "rotorbench/diagnose/metrics.hpp"
 #include "rotorbench/diagnose/types.hpp"
 
 namespace rb::diag {
@@ -93,6 +94,23 @@ void removeHorizontalAccelBias(Prediction* p);
 /// their noise floor: a channel at its floor that a candidate lifts well above it is harmed too.
 std::vector<Channel> harmedChannels(const std::vector<ChannelGap>& gaps, double tolerance = Thresholds{}.harm,
                                     double above_noise = Thresholds{}.above_noise);
+
+/// The noise that the logged rotor speeds carry into an equation-error prediction. The model's
+/// torque and thrust follow from the logged speeds, so their noise (telemetry is noisy and
+/// quantised) is in the prediction as the gyro's is in the measured side; a noise floor of the
+/// gyro alone would count it as a gap that no effect can close. Per rotor i: value_gain[i], the
+/// channel's sensitivity to w_i (d value / d w_i at the flight's mean speeds), times the stream's
+/// noise, through the replay's smoothing over the stream's own samples in the window, n =
+/// smoothing_s times the stream's rate (at least 3), whose weights have a sum of squares
+/// `value_weights` / n: 9/4 for the local quadratic's value (the specific force), 6/5 for its
+/// slope of the running integral (the angular accelerations: an Epanechnikov kernel, 3/4 (1 - x^2),
+/// is what the slope weights of a quadratic become when summed from each sample on); and
+/// rate_gain[i], the sensitivity to dw_i/dt (the rotor-acceleration torque, spin J_r / J_zz),
+/// through the slope weights 12 / (h^2 n (n^2 - 1)). Rotors whose noise is unknown count
+/// nothing; the sum is in quadrature.
+double speedNoiseFloor(const std::vector<double>& value_gain, const std::vector<double>& rate_gain,
+                       double value_weights,
+                       const std::vector<StreamNoise>& speed, double smoothing_s);
 
 /// The physical size of a change of the model on held-out data: the RMS difference between the
 /// fitted and the nominal prediction, as a torque (J times the angular-acceleration change) per
