@@ -50,6 +50,9 @@ TEST(Scoring, ClosedShareCountsOnlyTheGapAboveTheNoiseAndPenalisesHarm) {
                                {{"pdot", 1.0}, {"qdot", 1.0}});
   EXPECT_NEAR(s, (3.0 - 1.25) / 3.0, 1e-12);
   EXPECT_TRUE(std::isnan(closedShare({channelGap("pdot", 1.0, 0.5, 1.0)}, {{"pdot", 1.0}})));
+  // Below the noise floor there is nothing more to close: before 2, after 0.5, noise 1 closes
+  // all of it, not (4 - 0.25) / 3 = 125 %.
+  EXPECT_NEAR(closedShare({channelGap("pdot", 2.0, 0.5, 1.0)}, {{"pdot", 1.0}}), 1.0, 1e-12);
 }
 
 // The dominant channel is the one whose gap stands furthest above its own noise: az with a gap

@@ -472,13 +472,15 @@ bool judgeHeldout(Context& ctx, const Candidate& c, const std::vector<Channel>& 
   // The share closed in the axis group where the candidate does most (scoring.hpp AxisGroup):
   // rotation, translation and motor channels are independent evidence, and a channel that no
   // candidate can predict (hover vibration in ax) must not dilute an inertia's rotation share.
-  double share = NAN;
+  double share = NAN, rank = NAN;
   std::optional<AxisGroup> best_group;
   for (const AxisGroup g : {AxisGroup::Rotation, AxisGroup::Translation, AxisGroup::Motor}) {
-    const double s = closedShare(gapsOfGroup(cr->heldout, g), ctx.scale, th.above_noise);
-    if (std::isfinite(s) && !(s <= share)) share = s, best_group = g;
+    const std::vector<ChannelGap> group = gapsOfGroup(cr->heldout, g);
+    const double r = closedShare(group, ctx.scale, th.above_noise, true);
+    if (std::isfinite(r) && !(r <= rank)) rank = r, share = closedShare(group, ctx.scale, th.above_noise), best_group = g;
   }
   cr->heldout_closed_pct = 100.0 * share;
+  cr->heldout_rank_pct = 100.0 * rank;
   cr->harmed = harmedChannels(cr->heldout, th.harm, th.above_noise);
   const double J[3] = {ctx.nominal.J_B_kg_m2(0, 0), ctx.nominal.J_B_kg_m2(1, 1), ctx.nominal.J_B_kg_m2(2, 2)};
   const EffectSize size = effectSize(nominal_hold, fitted_hold, J, ctx.nominal.mass_kg, ctx.rate_rms, ctx.speed_rms);
@@ -713,8 +715,8 @@ std::map<std::string, const Candidate*> rankCandidates(Context& ctx, const std::
   std::stable_sort(res->ranked.begin(), res->ranked.end(), [](const CandidateResult& a, const CandidateResult& b) {
     const bool sa = a.verdict == Verdict::Supported, sb = b.verdict == Verdict::Supported;
     if (sa != sb) return sa;
-    const double ka = std::isfinite(a.heldout_closed_pct) ? a.heldout_closed_pct : -INFINITY;
-    const double kb = std::isfinite(b.heldout_closed_pct) ? b.heldout_closed_pct : -INFINITY;
+    const double ka = std::isfinite(a.heldout_rank_pct) ? a.heldout_rank_pct : -INFINITY;
+    const double kb = std::isfinite(b.heldout_rank_pct) ? b.heldout_rank_pct : -INFINITY;
     if (ka != kb) return ka > kb;
     return a.heldout_reduction_pct > b.heldout_reduction_pct;
   });

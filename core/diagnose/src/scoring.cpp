@@ -20,7 +20,8 @@ double channelUnit(double std_measured, double noise_floor) {
   return u > 0.0 ? u : 1.0;
 }
 
-double closedShare(const std::vector<ChannelGap>& gaps, const std::map<Channel, double>& unit, double above_noise) {
+double closedShare(const std::vector<ChannelGap>& gaps, const std::map<Channel, double>& unit, double above_noise,
+                   bool below_noise) {
   double closed = 0.0, reducible = 0.0;
   for (const ChannelGap& g : gaps) {
     const auto it = unit.find(g.channel);
@@ -28,8 +29,9 @@ double closedShare(const std::vector<ChannelGap>& gaps, const std::map<Channel, 
     const double w = 1.0 / (it->second * it->second);
     const double b2 = g.before.rmse * g.before.rmse, a2 = g.after.rmse * g.after.rmse;
     if (aboveNoise(g.before.rmse, g.before.noise_floor, above_noise)) {
-      closed += w * (b2 - a2);
-      reducible += w * (b2 - noiseSquare(g.before.noise_floor));
+      const double n2 = noiseSquare(g.before.noise_floor);
+      closed += w * (b2 - (below_noise ? a2 : std::max(a2, n2)));
+      reducible += w * (b2 - n2);
     } else {
       closed += w * std::min(0.0, b2 - a2);
     }

@@ -47,11 +47,15 @@ bool aboveNoise(double rmse, double noise_floor, double share = Thresholds{}.abo
 double channelUnit(double std_measured, double noise_floor);
 
 /// Share of the held-out gap above the noise floor that `after` closes, over the channels of
-/// `gaps` that have a unit, each weighted by 1 / unit^2: sum (before^2 - after^2) /
-/// sum (before^2 - noise^2). A channel at its noise floor (not aboveNoise) has nothing to close
-/// and can only count against a candidate that makes it worse. NaN if no channel has a gap.
+/// `gaps` that have a unit, each weighted by 1 / unit^2: sum (before^2 - max(after^2, noise^2))
+/// / sum (before^2 - noise^2), at most 1: below the noise floor there is nothing to close (the
+/// fit follows noise, or the floor is estimated high). With `below_noise` the credit goes on
+/// below it, sum (before^2 - after^2) / sum (before^2 - noise^2), which still tells two
+/// candidates apart that both reach the floor (the ranking's key). A channel at its noise floor
+/// (not aboveNoise) has nothing to close and can only count against a candidate that makes it
+/// worse. NaN if no channel has a gap.
 double closedShare(const std::vector<ChannelGap>& gaps, const std::map<Channel, double>& unit,
-                   double above_noise = Thresholds{}.above_noise);
+                   double above_noise = Thresholds{}.above_noise, bool below_noise = false);
 
 /// Independent evidence: the body's rotation (rate derivatives), its translation (the specific
 /// force, thrust axis included) and the motors (rotor speeds). One finding per group.

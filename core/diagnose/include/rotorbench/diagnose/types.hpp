@@ -73,10 +73,12 @@ struct CandidateResult {
   double train_cost_before = 0.0, train_cost_after = 0.0;
   std::vector<ChannelGap> heldout;  ///< per channel, nominal vs this candidate, held-out data
   double heldout_reduction_pct = 0.0;  ///< RMSE reduction on the dominant channel
-  /// Share of the whole held-out gap above the noise floor that the candidate closes, over all
-  /// the channels it is judged on, each weighted by 1 / RMS(signal)^2 so units cancel:
-  /// sum (before^2 - after^2) / sum (before^2 - noise^2), in percent. The ranking's key.
+  /// Share of the held-out gap above the noise floor that the candidate closes in the axis group
+  /// where it closes most, each channel weighted by 1 / unit^2 so units cancel, in percent, at
+  /// most 100 (scoring.hpp closedShare).
   double heldout_closed_pct = 0.0;
+  /// The same with credit below the noise floor (may pass 100): the ranking's key.
+  double heldout_rank_pct = 0.0;
   double bic = 0.0;
   /// Channels with a real held-out gap that this candidate makes more than 5 % worse.
   std::vector<Channel> harmed;
