@@ -91,7 +91,9 @@ void sensitivity() {
   const Knob knobs[] = {{"above_noise", &rb::diag::Thresholds::above_noise},
                         {"sigmas", &rb::diag::Thresholds::sigmas},
                         {"supported_share", &rb::diag::Thresholds::supported_share},
-                        {"harm", &rb::diag::Thresholds::harm}};
+                        {"harm", &rb::diag::Thresholds::harm},
+                        {"min_effect_pct", &rb::diag::Thresholds::min_effect_pct},
+                        {"min_speed_pct", &rb::diag::Thresholds::min_speed_pct}};
   std::printf("\nthreshold sensitivity (tuning set):\n");
   for (const Knob& k : knobs)
     for (const double f : {0.5, 1.5}) {
