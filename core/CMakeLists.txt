@@ -41,7 +41,7 @@ rotorbench_module(identify
   PUBLIC rotorbench_io)
 
 rotorbench_module(diagnose
-  SOURCES channel.cpp candidates.cpp fit.cpp metrics.cpp scoring.cpp replay.cpp report.cpp context.cpp evaluate.cpp diagnose.cpp
+  SOURCES channel.cpp candidates.cpp fit.cpp metrics.cpp scoring.cpp replay.cpp report.cpp report_json.cpp context.cpp evaluate.cpp diagnose.cpp
   PUBLIC rotorbench_logs
   PRIVATE Ceres::ceres)
 
