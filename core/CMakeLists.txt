@@ -48,7 +48,8 @@ rotorbench_module(diagnose
 # The independent truth generator: its own rigid body, blade-element rotors, DC motors, controller
 # and sensors. It links only Eigen, so that it cannot reuse the engine it is there to check.
 rotorbench_module(truth
-  SOURCES rigid_body.cpp rotor.cpp motor.cpp controller.cpp sensors.cpp flight.cpp
+  SOURCES rigid_body.cpp rotor.cpp motor.cpp controller.cpp sensors.cpp flight.cpp flight_datasheet.cpp
+          flight_plan.cpp flight_simulate.cpp
   PUBLIC Eigen3::Eigen)
 
 # Verification tools rather than the product: the diagnosis's validation on the independent
