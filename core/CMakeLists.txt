@@ -24,7 +24,7 @@ rotorbench_module(physics
 
 rotorbench_module(io
   SOURCES input_error.cpp text_file.cpp toml_reader.cpp vehicle_file.cpp log_csv.cpp table_csv.cpp
-          log_import.cpp
+          log_import.cpp log_import_mapping.cpp log_import_offsets.cpp
   PUBLIC rotorbench_physics tomlplusplus::tomlplusplus)
 target_compile_definitions(rotorbench_io PRIVATE ROTORBENCH_SOURCE_PRESETS="${PROJECT_SOURCE_DIR}/presets")
 
