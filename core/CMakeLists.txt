@@ -33,7 +33,7 @@ rotorbench_module(sim
   PUBLIC rotorbench_io)
 
 rotorbench_module(logs
-  SOURCES autopilot_log.cpp ulog.cpp ulog_parser.cpp ulog_data.cpp dataflash.cpp
+  SOURCES autopilot_log.cpp ulog.cpp ulog_parser.cpp ulog_data.cpp dataflash.cpp dataflash_scanner.cpp
           blackbox.cpp blackbox_header.cpp blackbox_frames.cpp blackbox_encoding.cpp channel_map.cpp
   PUBLIC rotorbench_io)
 
