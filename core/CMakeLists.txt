@@ -38,7 +38,7 @@ rotorbench_module(logs
   PUBLIC rotorbench_io)
 
 rotorbench_module(identify
-  SOURCES estimate.cpp inertia.cpp stand.cpp step.cpp prop.cpp
+  SOURCES estimate.cpp inertia.cpp stand.cpp stand_files.cpp stand_throttle.cpp step.cpp prop.cpp
   PUBLIC rotorbench_io)
 
 rotorbench_module(diagnose
