@@ -6,7 +6,7 @@ pkg_check_modules(STB REQUIRED IMPORTED_TARGET GLOBAL stb)
 find_package(glfw3 3.3 REQUIRED)
 find_package(OpenGL REQUIRED)
 
-set(ROTORBENCH_UI_SOURCES gl_lines.cpp plot.cpp plot_xy.cpp view3d.cpp platform.cpp workbench.cpp
+set(ROTORBENCH_UI_SOURCES gl_lines.cpp plot.cpp plot_draw.cpp plot_xy.cpp view3d.cpp platform.cpp workbench.cpp
     identify_session.cpp diagnosis_session.cpp app.cpp panel_vehicle.cpp panel_inputs.cpp
     panel_maneuvers.cpp panel_plots.cpp panel_view.cpp panel_identify.cpp panel_diagnosis.cpp)
 add_library(rotorbench_ui STATIC ${ROTORBENCH_UI_SOURCES})
