@@ -24,7 +24,7 @@ rotorbench_module(physics
 
 rotorbench_module(io
   SOURCES input_error.cpp text_file.cpp toml_reader.cpp vehicle_file.cpp log_csv.cpp table_csv.cpp
-          log_import.cpp
+          log_import.cpp log_import_mapping.cpp log_import_offsets.cpp
   PUBLIC rotorbench_physics tomlplusplus::tomlplusplus)
 target_compile_definitions(rotorbench_io PRIVATE ROTORBENCH_SOURCE_PRESETS="${PROJECT_SOURCE_DIR}/presets")
 
@@ -33,11 +33,12 @@ rotorbench_module(sim
   PUBLIC rotorbench_io)
 
 rotorbench_module(logs
-  SOURCES autopilot_log.cpp ulog.cpp dataflash.cpp blackbox.cpp channel_map.cpp
+  SOURCES autopilot_log.cpp ulog.cpp ulog_parser.cpp ulog_data.cpp dataflash.cpp dataflash_scanner.cpp
+          blackbox.cpp blackbox_header.cpp blackbox_frames.cpp blackbox_encoding.cpp channel_map.cpp
   PUBLIC rotorbench_io)
 
 rotorbench_module(identify
-  SOURCES estimate.cpp inertia.cpp stand.cpp step.cpp prop.cpp
+  SOURCES estimate.cpp inertia.cpp stand.cpp stand_files.cpp stand_throttle.cpp step.cpp prop.cpp
   PUBLIC rotorbench_io)
 
 rotorbench_module(diagnose
@@ -48,7 +49,8 @@ rotorbench_module(diagnose
 # The independent truth generator: its own rigid body, blade-element rotors, DC motors, controller
 # and sensors. It links only Eigen, so that it cannot reuse the engine it is there to check.
 rotorbench_module(truth
-  SOURCES rigid_body.cpp rotor.cpp motor.cpp controller.cpp sensors.cpp flight.cpp
+  SOURCES rigid_body.cpp rotor.cpp motor.cpp controller.cpp sensors.cpp flight.cpp flight_datasheet.cpp
+          flight_plan.cpp flight_simulate.cpp
   PUBLIC Eigen3::Eigen)
 
 # Verification tools rather than the product: the diagnosis's validation on the independent
