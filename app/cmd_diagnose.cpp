@@ -21,6 +21,7 @@ struct Args {
   rb::diag::DiagnoseOptions o;
   std::string report, json;
   rb::diag::BenchOptions b;
+  bool b_markdown = false;
   rb::verify::IndependentOptions v;
   std::string v_set = "tuning";
   bool v_sensitivity = false;
@@ -65,11 +66,16 @@ int runDiagnose() {
 
 int runBench() {
   g.b.progress = [](const std::string& s) {
-    std::printf("%s\n", s.c_str());
+    std::fprintf(g.b_markdown ? stderr : stdout, "%s\n", s.c_str());
     std::fflush(stdout);
   };
   const auto t0 = std::chrono::steady_clock::now();
   const rb::diag::BenchResult r = rb::diag::runDiagnoseBench(g.b);
+  // The docs' table: the result as it is, whatever the score (the terminal run is the check).
+  if (g.b_markdown) {
+    std::printf("%s", r.markdown().c_str());
+    return 0;
+  }
   std::printf("\n%s(%.1f s)\n", r.table().c_str(), std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   const bool pass = r.top1_pct >= 90.0 && r.median_shrink_pct >= 70.0 && r.false_positives == 0 && r.outside_unexplained;
   return pass ? 0 : 1;
@@ -159,6 +165,7 @@ void addDiagnoseCommands(CLI::App& app) {
   g.bench->add_option("--case", g.b.only, "run only cases whose names contain this (repeatable)");
   g.bench->add_option("--write-logs", g.b.write_logs, "write each case's synthetic logs into this folder (Log CSV v1)");
   g.bench->add_flag("--verbose", g.b.verbose, "list every candidate's verdict per case");
+  g.bench->add_flag("--markdown", g.b_markdown, "print the results as a Markdown table without wall times (exit 0)");
   g.validate = app.add_subcommand("validate-diagnosis",
                                   "validate the diagnosis on flights of the independent truth generator (frozen cases)");
   g.validate->add_option("--set", g.v_set, "tuning, holdout or all")

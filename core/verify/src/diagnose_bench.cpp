@@ -259,6 +259,21 @@ std::string BenchResult::table() const {
   return s;
 }
 
+std::string BenchResult::markdown() const {
+  std::string s = "| case | expected | named | right | shrink | dominant | rows |\n|---|---|---|---|---:|---|---:|\n";
+  char b[256];
+  for (const BenchCaseResult& c : cases) {
+    std::snprintf(b, sizeof b, "| %s | %s | %s | %s | %.0f %% | %s | %zu |\n", c.name.c_str(),
+                  c.expected.empty() ? "(none)" : c.expected.c_str(), c.got.empty() ? "(none)" : c.got.c_str(),
+                  c.correct ? "yes" : c.among_alternatives ? "alt" : "no", c.shrink_pct, c.dominant.c_str(), c.rows);
+    s += b;
+  }
+  std::snprintf(b, sizeof b, "\ntop-1 %.0f %%, median shrink %.0f %% (minimum %.0f %%), false positives %d, outside case %s\n",
+                top1_pct, median_shrink_pct, min_shrink_pct, false_positives, outside_unexplained ? "unexplained" : "attributed");
+  s += b;
+  return s;
+}
+
 BenchResult runDiagnoseBench(const BenchOptions& o) {
   const Vehicle nominal = loadVehicle(o.vehicle);
   const std::vector<Candidate> lib = candidateLibrary(nominal);

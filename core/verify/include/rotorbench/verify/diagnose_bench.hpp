@@ -42,6 +42,9 @@ struct BenchResult {
   int false_positives = 0;         ///< no-effect cases where an effect was named
   bool outside_unexplained = false;
   std::string table() const;       ///< for the terminal
+  /// The same as a Markdown table, without the wall times (a machine's, not the method's), for
+  /// the docs: what the bench's result is, reproducible byte for byte.
+  std::string markdown() const;
 };
 
 BenchResult runDiagnoseBench(const BenchOptions& o);
