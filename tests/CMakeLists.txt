@@ -31,7 +31,7 @@ endif()
 rotorbench_tests(physics LINK rotorbench_sim
   TESTS test_conventions test_effects test_motor test_model test_integrators)
 rotorbench_tests(io LINK rotorbench_io
-  TESTS test_vehicle_file test_log_csv test_table_csv test_log_import)
+  TESTS test_vehicle_file test_log_csv test_table_csv test_log_import test_text_file)
 rotorbench_tests(sim LINK rotorbench_sim
   TESTS test_control test_trim test_metrics test_simulation test_maneuver test_realtime test_presets
         test_allocation)

@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "rotorbench/io/input_error.hpp"
+#include "rotorbench/io/text_file.hpp"
 #include "rotorbench/io/table_csv.hpp"
 #include "stand_internal.hpp"
 
@@ -14,13 +15,6 @@ namespace rb::ident::detail {
 std::string baseName(const std::string& path) { return std::filesystem::path(path).filename().string(); }
 
 namespace {
-
-std::string trim(const std::string& s) {
-  std::size_t a = 0, b = s.size();
-  while (a < b && std::isspace(static_cast<unsigned char>(s[a]))) ++a;
-  while (b > a && std::isspace(static_cast<unsigned char>(s[b - 1]))) --b;
-  return s.substr(a, b - a);
-}
 
 // A unit compared without case, spaces, '*', '.' or the middle dot: "N·m" == "N m" == "Nm".
 std::string unitKey(const std::string& u) {
@@ -42,7 +36,7 @@ std::string headerUnit(const std::string& name) {
   const std::size_t close = name.find_last_of(")]");
   if (close == std::string::npos) return "";
   const std::size_t open = name.rfind(name[close] == ')' ? '(' : '[', close);
-  return open == std::string::npos ? "" : trim(name.substr(open + 1, close - open - 1));
+  return open == std::string::npos ? "" : trimmed(name.substr(open + 1, close - open - 1));
 }
 
 struct UnitRow {

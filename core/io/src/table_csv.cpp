@@ -10,16 +10,10 @@
 #include <sstream>
 
 #include "rotorbench/io/input_error.hpp"
+#include "rotorbench/io/text_file.hpp"
 
 namespace rb {
 namespace {
-
-std::string trim(const std::string& s) {
-  std::size_t a = 0, b = s.size();
-  while (a < b && std::isspace(static_cast<unsigned char>(s[a]))) ++a;
-  while (b > a && std::isspace(static_cast<unsigned char>(s[b - 1]))) --b;
-  return s.substr(a, b - a);
-}
 
 // Lower case, no spaces; the canonical form names are compared in.
 std::string canonical(const std::string& s) {
@@ -41,13 +35,13 @@ std::vector<std::string> split(const std::string& line, char d) {
   std::string cur;
   for (const char c : line) {
     if (c == d) {
-      cells.push_back(trim(cur));
+      cells.push_back(trimmed(cur));
       cur.clear();
     } else {
       cur.push_back(c);
     }
   }
-  cells.push_back(trim(cur));
+  cells.push_back(trimmed(cur));
   return cells;
 }
 
@@ -76,7 +70,7 @@ NumericTable parse(std::istream& in, const std::string& name, const CsvReadOptio
     if (ln == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
     if (line.find('\0') != std::string::npos)
       throw InputError(name, ln, "", "binary data (NUL byte): not a CSV text file");
-    const std::string tl = trim(line);
+    const std::string tl = trimmed(line);
     if (tl.empty() || tl[0] == '#') continue;
     if (!have_header) {
       have_header = true;
