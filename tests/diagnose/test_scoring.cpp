@@ -188,5 +188,26 @@ TEST(Scoring, SpeedNoiseFloorPropagatesTheTelemetryNoiseThroughTheSmoothing) {
   EXPECT_NEAR(speedNoiseFloor(gain, none, 1.2, speed, 0.001), std::sqrt(2.0 * 16.0 * 0.0256 * 1.2 / 3.0), 1e-12);
 }
 
+// A mass error and a kT error close the same thrust gap (az 2 -> 0.2, noise 0.02); kT also
+// closes part of the roll gap (pdot 0.26 -> 0.25, noise 0.16) that mass leaves alone, so it
+// ranks first; the share a verdict is judged on is the thrust group's for both.
+TEST(Scoring, GroupEvidenceRanksTheCandidateThatAlsoClosesAnotherGroupFirst) {
+  const std::map<Channel, double> unit = {{"az", 1.0}, {"pdot", 0.3}};
+  const GroupEvidence kT = groupEvidence({channelGap("az", 2.0, 0.2, 0.02), channelGap("pdot", 0.26, 0.25, 0.16)}, unit);
+  const GroupEvidence mass = groupEvidence({channelGap("az", 2.0, 0.2, 0.02), channelGap("pdot", 0.26, 0.26, 0.16)}, unit);
+  ASSERT_TRUE(kT.best && mass.best);
+  EXPECT_EQ(*kT.best, AxisGroup::Translation);
+  EXPECT_NEAR(kT.share, mass.share, 1e-12);
+  EXPECT_NEAR(kT.share, (4.0 - 0.04) / (4.0 - 0.0004), 1e-12);
+  EXPECT_NEAR(kT.rank - mass.rank, (0.26 * 0.26 - 0.25 * 0.25) / (0.26 * 0.26 - 0.16 * 0.16), 1e-12);
+  // Losing ground in another group counts against: a kT that made pdot 0.3 ranks below mass.
+  const GroupEvidence worse = groupEvidence({channelGap("az", 2.0, 0.2, 0.02), channelGap("pdot", 0.26, 0.30, 0.16)}, unit);
+  EXPECT_LT(worse.rank, mass.rank);
+  // Nothing with a gap: no group, NaN.
+  const GroupEvidence none = groupEvidence({channelGap("az", 0.02, 0.02, 0.02)}, unit);
+  EXPECT_FALSE(none.best);
+  EXPECT_TRUE(std::isnan(none.rank));
+}
+
 }  // namespace
 }  // namespace rb::diag

@@ -120,15 +120,10 @@ bool judgeHeldout(Context& ctx, const Candidate& c, const std::vector<Channel>& 
   // The share closed in the axis group where the candidate does most (scoring.hpp AxisGroup):
   // rotation, translation and motor channels are independent evidence, and a channel that no
   // candidate can predict (hover vibration in ax) must not dilute an inertia's rotation share.
-  double share = NAN, rank = NAN;
-  std::optional<AxisGroup> best_group;
-  for (const AxisGroup g : {AxisGroup::Rotation, AxisGroup::Translation, AxisGroup::Motor}) {
-    const std::vector<ChannelGap> group = gapsOfGroup(cr->heldout, g);
-    const double r = closedShare(group, ctx.scale, th.above_noise, true);
-    if (std::isfinite(r) && !(r <= rank)) rank = r, share = closedShare(group, ctx.scale, th.above_noise), best_group = g;
-  }
-  cr->heldout_closed_pct = 100.0 * share;
-  cr->heldout_rank_pct = 100.0 * rank;
+  const GroupEvidence ev = groupEvidence(cr->heldout, ctx.scale, th.above_noise);
+  const std::optional<AxisGroup> best_group = ev.best;
+  cr->heldout_closed_pct = 100.0 * ev.share;
+  cr->heldout_rank_pct = 100.0 * ev.rank;
   cr->harmed = harmedChannels(cr->heldout, th.harm, th.above_noise);
   const double J[3] = {ctx.nominal.J_B_kg_m2(0, 0), ctx.nominal.J_B_kg_m2(1, 1), ctx.nominal.J_B_kg_m2(2, 2)};
   const EffectSize size = effectSize(nominal_hold, fitted_hold, J, ctx.nominal.mass_kg, ctx.rate_rms, ctx.speed_rms);

@@ -80,6 +80,27 @@ std::vector<ChannelGap> gapsOfGroup(const std::vector<ChannelGap>& gaps, AxisGro
   return out;
 }
 
+GroupEvidence groupEvidence(const std::vector<ChannelGap>& gaps, const std::map<Channel, double>& unit,
+                            double above_noise) {
+  const AxisGroup groups[3] = {AxisGroup::Rotation, AxisGroup::Translation, AxisGroup::Motor};
+  double capped[3], best_credit = NAN;
+  GroupEvidence e;
+  int best = -1;
+  for (int k = 0; k < 3; ++k) {
+    const std::vector<ChannelGap> group = gapsOfGroup(gaps, groups[k]);
+    const double credit = closedShare(group, unit, above_noise, true);
+    capped[k] = closedShare(group, unit, above_noise);
+    if (std::isfinite(credit) && !(credit <= best_credit)) best_credit = credit, best = k;
+  }
+  if (best < 0) return e;
+  e.best = groups[best];
+  e.share = capped[best];
+  e.rank = best_credit;
+  for (int k = 0; k < 3; ++k)
+    if (k != best && std::isfinite(capped[k])) e.rank += capped[k];
+  return e;
+}
+
 std::optional<Channel> dominantChannel(const std::vector<ChannelGap>& nominal, double above_noise) {
   std::optional<Channel> best, best_any;
   double worst = -INFINITY, worst_any = -INFINITY;

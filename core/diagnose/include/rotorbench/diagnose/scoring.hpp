@@ -65,6 +65,19 @@ const char* toString(AxisGroup g);
 /// The gaps of one group only.
 std::vector<ChannelGap> gapsOfGroup(const std::vector<ChannelGap>& gaps, AxisGroup g);
 
+/// How a candidate's held-out gaps read per axis group. `share` is closedShare in the group where
+/// the candidate closes most (`best`; none if no group has a gap), the share a verdict is judged
+/// on; `rank` the ranking key: that group's share with credit below the noise floor, plus the
+/// shares closed (or, negative, lost) in the other groups. A kT error closes the thrust gap and
+/// part of the roll and pitch gaps, a mass error the thrust gap alone: on the same thrust gap
+/// the two tie, and the other groups tell them apart.
+struct GroupEvidence {
+  std::optional<AxisGroup> best;
+  double share = NAN, rank = NAN;
+};
+GroupEvidence groupEvidence(const std::vector<ChannelGap>& gaps, const std::map<Channel, double>& unit,
+                            double above_noise = Thresholds{}.above_noise);
+
 /// The dominant channel: of those above their noise floor, the one whose gap stands furthest
 /// above it, (rmse^2 - noise^2) / noise^2 (gap over noise, so units do not matter); if none is
 /// above its floor, the largest such ratio anyway; nothing if no gap is finite.

@@ -77,7 +77,8 @@ struct CandidateResult {
   /// where it closes most, each channel weighted by 1 / unit^2 so units cancel, in percent, at
   /// most 100 (scoring.hpp closedShare).
   double heldout_closed_pct = 0.0;
-  /// The same with credit below the noise floor (may pass 100): the ranking's key.
+  /// The ranking's key: that share with credit below the noise floor (it may pass 100), plus the
+  /// shares closed (or, negative, lost) in the other axis groups.
   double heldout_rank_pct = 0.0;
   double bic = 0.0;
   /// Channels with a real held-out gap that this candidate makes more than 5 % worse.
