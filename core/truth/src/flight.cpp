@@ -45,31 +45,20 @@ BladeGeometry scaleChordForThrust(const BladeGeometry& g0, double f, double w_mi
   return g;
 }
 
-}  // namespace
+// The parts of the vehicle settled only after the hidden effect: the true inertia, the
+// geometric hub positions and the governor's design time constants.
+struct Pending {
+  Matrix3d J;
+  std::array<Vector3d, kRotors> hubs;
+  double governor_tau_s, governor_filter_s;
+};
 
-// ---------------------------------------------------------------------------------------------
-
-TruthVehicle makeVehicle(const CaseSpec& spec, double* magnitude_out) {
-  const Design& d = design(spec.vehicle);
-  const Datasheet ds = datasheet(spec.vehicle);
-  const bool micro = spec.vehicle == VehicleClass::Micro;
-  // Independent streams: the hidden draw, the vehicle's small imperfections, the secondary draws.
-  Rng rng_m(spec.seed * 0x9E3779B97F4A7C15ULL + static_cast<std::uint64_t>(spec.hidden) * 7919 + (micro ? 11 : 13));
-  Rng rng_v(spec.seed * 0xD1B54A32D192ED03ULL + (micro ? 101 : 103));
-  Rng rng_s(spec.seed * 0x94D049BB133111EBULL + static_cast<std::uint64_t>(spec.hidden) * 104729 + 7);
-  const Hidden h = spec.hidden;
-  double mag = spec.magnitude;
-  if (h == Hidden::None) mag = 0.0;
-  else if (mag == 0.0) mag = drawMagnitude(spec.vehicle, h, rng_m);
-  if (magnitude_out) *magnitude_out = mag;
-
-  TruthVehicle v;
-  v.cls = spec.vehicle;
-  const std::array<Vector3d, kRotors> hubs_geo0 = hubPositions(d);
-  std::array<Vector3d, kRotors> hubs = hubs_geo0;
-
-  // Always present: small products of inertia, a small CoG offset, motor spread.
-  Matrix3d J = d.inertia_diag.asDiagonal();
+// Always present: small products of inertia, a small CoG offset, motor spread; the airframe,
+// battery and ESC design values.
+void drawImperfections(const Design& d, Rng& rng_v, Rng& rng_s, TruthVehicle* vp, Pending* pending) {
+  TruthVehicle& v = *vp;
+  Matrix3d& J = pending->J;
+  J = d.inertia_diag.asDiagonal();
   const Vector3d pr = d.inertia_products.cwiseProduct(Vector3d(rng_v.uniform(0.5, 1.5), rng_v.uniform(0.5, 1.5),
                                                                rng_v.uniform(0.5, 1.5)));
   J(0, 1) = J(1, 0) = pr.x();
@@ -97,8 +86,11 @@ TruthVehicle makeVehicle(const CaseSpec& spec, double* magnitude_out) {
   v.avionics_current_A = d.avionics_A;
   v.esc_vref_V = d.cells * 4.2;
   v.esc_tau_s = d.esc_tau_s;
+}
 
-  // Sensors (the per-flight biases are drawn in fly()).
+// Sensors (the per-flight biases are drawn in fly()); wh: the hover speed.
+void configureSensors(const Design& d, double wh, Rng& rng_v, TruthVehicle* vp) {
+  TruthVehicle& v = *vp;
   v.gyro.cutoff_Hz = d.gyro_cutoff_Hz;
   v.accel.cutoff_Hz = d.accel_cutoff_Hz;
   v.gyro.latency_s = v.accel.latency_s = d.latency_s;
@@ -115,7 +107,6 @@ TruthVehicle makeVehicle(const CaseSpec& spec, double* magnitude_out) {
   const Vector3d gs = scaleErr(), gm = misalign(), as = scaleErr(), am = misalign();
   v.gyro.scale_misalign = scaleMisalignment(gs, gm);
   v.accel.scale_misalign = scaleMisalignment(as, am);
-  const double wh = hoverSpeed(d);
   for (int i = 0; i < kRotors; ++i) {
     const double imb = rng_v.uniform(0.5, 1.5);
     v.gyro.vib_per_w2[i] = d.gyro_vib_hover * imb / (wh * wh);
@@ -131,9 +122,11 @@ TruthVehicle makeVehicle(const CaseSpec& spec, double* magnitude_out) {
   v.estimator.position_tau_s = 5.0;
   v.telemetry_quantum_rad_s = d.telemetry_quantum;
   v.telemetry_delay_s = d.telemetry_delay_s;
+}
 
-  // Controller: the datasheet.
-  ControllerModel& cm = v.ctrl_model;
+// Controller: the datasheet.
+void configureController(const Design& d, const Datasheet& ds, TruthVehicle* v) {
+  ControllerModel& cm = v->ctrl_model;
   cm.mass_kg = ds.mass_kg;
   cm.inertia_diag_kg_m2 = ds.inertia_diag_kg_m2;
   for (int i = 0; i < kRotors; ++i) {
@@ -147,11 +140,77 @@ TruthVehicle makeVehicle(const CaseSpec& spec, double* magnitude_out) {
   cm.ke_V_s_per_rad = ds.ke_V_s_per_rad;
   cm.resistance_ohm = ds.resistance_ohm;
   cm.max_voltage_V = ds.cells * ds.cell_full_V;
-  v.ctrl_gains = d.gains;
+  v->ctrl_gains = d.gains;
+}
 
-  double governor_tau = d.governor_tau_s, governor_filter = d.governor_filter_s;
+// Hidden::ThrustCoeff, Hidden::TorqueCoeff: blades whose static kT or kQ is mag times the datasheet's.
+void applyCoefficients(Hidden h, double mag, const Design& d, const Datasheet& ds, TruthVehicle* v) {
+  const double kT = ds.kT_N_per_rad2_s2 * (h == Hidden::ThrustCoeff ? mag : 1.0);
+  const double kQ = ds.kQ_N_m_per_rad2_s2 * (h == Hidden::TorqueCoeff ? mag : 1.0);
+  const BladeGeometry g = scaleToCoefficients(d.blade, kT, kQ, d.fit_w_min, d.fit_w_max);
+  for (auto& b : v->blades) b = g;
+  v->notes.push_back({"blade_chord_scale", fmt(g.chord_75_m / d.blade.chord_75_m)});
+  v->notes.push_back({"blade_drag_scale", fmt(g.cd0 / d.blade.cd0)});
+}
 
-  // The hidden effect.
+// Hidden::MotorLag.
+void applyMotorLag(double mag, bool micro, const Design& d, const Datasheet& ds, TruthVehicle* v, Pending* pending) {
+  if (micro) {
+    pending->governor_tau_s *= mag;
+    pending->governor_filter_s *= mag;
+  } else {
+    // The motor's own mechanical lag at hover stays; the command filter grows so that the
+    // whole lag is mag times the nominal one.
+    const double tau_nom = 0.5 * (ds.tau_up_s + ds.tau_down_s);
+    v->esc_tau_s = d.esc_tau_s + (mag - 1.0) * tau_nom;
+  }
+}
+
+// Hidden::Payload.
+void applyPayload(double mag, const Design& d, Rng& rng_s, TruthVehicle* v) {
+  v->body.payload.enabled = true;
+  v->body.payload.mass_kg = mag * d.mass_kg;
+  v->body.payload.length_m = rng_s.uniform(d.payload_len_min, d.payload_len_max);
+  v->notes.push_back({"payload_mass_kg", fmt(v->body.payload.mass_kg)});
+  v->notes.push_back({"payload_length_m", fmt(v->body.payload.length_m)});
+}
+
+// Hidden::Gust.
+void applyGust(double mag, const Design& d, Rng& rng_s, TruthVehicle* v) {
+  v->wind = true;
+  const double speed = rng_s.uniform(d.wind_min, d.wind_max);
+  const double dir = rng_s.uniform(0.0, 2.0 * kPi);
+  v->mean_wind_W_m_s = Vector3d(speed * std::cos(dir), speed * std::sin(dir), 0.0);
+  v->turbulence_sigma_u_m_s = mag;
+  v->notes.push_back({"mean_wind_W_m_s", vecText(v->mean_wind_W_m_s)});
+}
+
+// Hidden::LooseArm.
+void applyLooseArm(double mag, const Design& d, const std::array<Vector3d, kRotors>& hubs, Rng& rng_s,
+                   TruthVehicle* v) {
+  const int j = rng_s.integer(0, kRotors - 1);
+  const double zeta = rng_s.uniform(0.02, 0.1);
+  LooseArmParams& a = v->body.arm;
+  a.enabled = true;
+  a.rotor = j;
+  const Vector3d hub_geo(hubs[j].x(), hubs[j].y(), 0.0);
+  const Vector3d root = 0.25 * hub_geo;
+  a.axis_B = Vector3d::UnitZ().cross(hub_geo.normalized());
+  const double L = (hub_geo - root).norm();
+  a.tip_inertia_kg_m2 = d.arm_tip_mass_kg * L * L;
+  const double wn = 2.0 * kPi * mag;
+  a.stiffness_N_m_per_rad = a.tip_inertia_kg_m2 * wn * wn;
+  a.damping_N_m_s_per_rad = 2.0 * zeta * std::sqrt(a.stiffness_N_m_per_rad * a.tip_inertia_kg_m2);
+  a.hinge_B_m = root - v->cog_offset_B_m;  // corrected in placeAboutCog() with the final CoG
+  v->notes.push_back({"loose_arm_rotor", std::to_string(j + 1)});
+  v->notes.push_back({"loose_arm_damping_ratio", fmt(zeta)});
+}
+
+// The hidden effect.
+void applyHidden(Hidden h, double mag, bool micro, const Design& d, const Datasheet& ds, Rng& rng_s, TruthVehicle* vp,
+                 Pending* pending) {
+  TruthVehicle& v = *vp;
+  Matrix3d& J = pending->J;
   switch (h) {
     case Hidden::None: break;
     case Hidden::InertiaX: J(0, 0) *= mag; break;
@@ -159,17 +218,9 @@ TruthVehicle makeVehicle(const CaseSpec& spec, double* magnitude_out) {
     case Hidden::InertiaZ: J(2, 2) *= mag; break;
     case Hidden::Mass: v.body.mass_kg *= mag; break;
     case Hidden::ThrustCoeff:
-    case Hidden::TorqueCoeff: {
-      const double kT = ds.kT_N_per_rad2_s2 * (h == Hidden::ThrustCoeff ? mag : 1.0);
-      const double kQ = ds.kQ_N_m_per_rad2_s2 * (h == Hidden::TorqueCoeff ? mag : 1.0);
-      const BladeGeometry g = scaleToCoefficients(d.blade, kT, kQ, d.fit_w_min, d.fit_w_max);
-      for (auto& b : v.blades) b = g;
-      v.notes.push_back({"blade_chord_scale", fmt(g.chord_75_m / d.blade.chord_75_m)});
-      v.notes.push_back({"blade_drag_scale", fmt(g.cd0 / d.blade.cd0)});
-      break;
-    }
+    case Hidden::TorqueCoeff: applyCoefficients(h, mag, d, ds, &v); break;
     case Hidden::ArmLength:
-      for (Vector3d& r : hubs) {
+      for (Vector3d& r : pending->hubs) {
         r.x() *= mag;
         r.y() *= mag;
       }
@@ -196,17 +247,7 @@ TruthVehicle makeVehicle(const CaseSpec& spec, double* magnitude_out) {
       }
       break;
     case Hidden::GroundEffect: break;  // the plan flies near the ground
-    case Hidden::MotorLag:
-      if (micro) {
-        governor_tau *= mag;
-        governor_filter *= mag;
-      } else {
-        // The motor's own mechanical lag at hover stays; the command filter grows so that the
-        // whole lag is mag times the nominal one.
-        const double tau_nom = 0.5 * (ds.tau_up_s + ds.tau_down_s);
-        v.esc_tau_s = d.esc_tau_s + (mag - 1.0) * tau_nom;
-      }
-      break;
+    case Hidden::MotorLag: applyMotorLag(mag, micro, d, ds, &v, pending); break;
     case Hidden::BackEmf:
       for (auto& m : v.motors) m.ke_V_s_per_rad *= mag;
       break;
@@ -222,44 +263,17 @@ TruthVehicle makeVehicle(const CaseSpec& spec, double* magnitude_out) {
       v.accel.latency_s += mag;
       break;
     case Hidden::SensorLowpass: v.gyro.cutoff_Hz = mag; break;
-    case Hidden::Payload: {
-      v.body.payload.enabled = true;
-      v.body.payload.mass_kg = mag * d.mass_kg;
-      v.body.payload.length_m = rng_s.uniform(d.payload_len_min, d.payload_len_max);
-      v.notes.push_back({"payload_mass_kg", fmt(v.body.payload.mass_kg)});
-      v.notes.push_back({"payload_length_m", fmt(v.body.payload.length_m)});
-      break;
-    }
-    case Hidden::Gust: {
-      v.wind = true;
-      const double speed = rng_s.uniform(d.wind_min, d.wind_max);
-      const double dir = rng_s.uniform(0.0, 2.0 * kPi);
-      v.mean_wind_W_m_s = Vector3d(speed * std::cos(dir), speed * std::sin(dir), 0.0);
-      v.turbulence_sigma_u_m_s = mag;
-      v.notes.push_back({"mean_wind_W_m_s", vecText(v.mean_wind_W_m_s)});
-      break;
-    }
-    case Hidden::LooseArm: {
-      const int j = rng_s.integer(0, kRotors - 1);
-      const double zeta = rng_s.uniform(0.02, 0.1);
-      LooseArmParams& a = v.body.arm;
-      a.enabled = true;
-      a.rotor = j;
-      const Vector3d hub_geo(hubs[j].x(), hubs[j].y(), 0.0);
-      const Vector3d root = 0.25 * hub_geo;
-      a.axis_B = Vector3d::UnitZ().cross(hub_geo.normalized());
-      const double L = (hub_geo - root).norm();
-      a.tip_inertia_kg_m2 = d.arm_tip_mass_kg * L * L;
-      const double wn = 2.0 * kPi * mag;
-      a.stiffness_N_m_per_rad = a.tip_inertia_kg_m2 * wn * wn;
-      a.damping_N_m_s_per_rad = 2.0 * zeta * std::sqrt(a.stiffness_N_m_per_rad * a.tip_inertia_kg_m2);
-      a.hinge_B_m = root - v.cog_offset_B_m;  // corrected below with the final CoG
-      v.notes.push_back({"loose_arm_rotor", std::to_string(j + 1)});
-      v.notes.push_back({"loose_arm_damping_ratio", fmt(zeta)});
-      break;
-    }
+    case Hidden::Payload: applyPayload(mag, d, rng_s, &v); break;
+    case Hidden::Gust: applyGust(mag, d, rng_s, &v); break;
+    case Hidden::LooseArm: applyLooseArm(mag, d, pending->hubs, rng_s, &v); break;
   }
-  v.body.inertia_B_kg_m2 = J;
+}
+
+// The final inertia, and what depends on the final CoG.
+void placeAboutCog(const Design& d, const Pending& pending, TruthVehicle* vp) {
+  TruthVehicle& v = *vp;
+  const std::array<Vector3d, kRotors>& hubs = pending.hubs;
+  v.body.inertia_B_kg_m2 = pending.J;
   // Positions relative to the true CoG.
   for (int i = 0; i < kRotors; ++i) v.body.rotors[i].position_B_m = hubs[i] - v.cog_offset_B_m;
   if (v.body.arm.enabled) {
@@ -268,12 +282,44 @@ TruthVehicle makeVehicle(const CaseSpec& spec, double* magnitude_out) {
   }
   if (v.body.payload.enabled) v.body.payload.attach_B_m = Vector3d(0.0, 0.0, d.payload_attach_z) - v.cog_offset_B_m;
   v.neighbour_distance_m = {(hubs[0] - hubs[1]).norm(), (hubs[0] - hubs[3]).norm(), (hubs[0] - hubs[2]).norm()};
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+
+TruthVehicle makeVehicle(const CaseSpec& spec, double* magnitude_out) {
+  const Design& d = design(spec.vehicle);
+  const Datasheet ds = datasheet(spec.vehicle);
+  const bool micro = spec.vehicle == VehicleClass::Micro;
+  // Independent streams: the hidden draw, the vehicle's small imperfections, the secondary draws.
+  Rng rng_m(spec.seed * 0x9E3779B97F4A7C15ULL + static_cast<std::uint64_t>(spec.hidden) * 7919 + (micro ? 11 : 13));
+  Rng rng_v(spec.seed * 0xD1B54A32D192ED03ULL + (micro ? 101 : 103));
+  Rng rng_s(spec.seed * 0x94D049BB133111EBULL + static_cast<std::uint64_t>(spec.hidden) * 104729 + 7);
+  const Hidden h = spec.hidden;
+  double mag = spec.magnitude;
+  if (h == Hidden::None) mag = 0.0;
+  else if (mag == 0.0) mag = drawMagnitude(spec.vehicle, h, rng_m);
+  if (magnitude_out) *magnitude_out = mag;
+
+  TruthVehicle v;
+  v.cls = spec.vehicle;
+  Pending pending;
+  pending.hubs = hubPositions(d);
+  drawImperfections(d, rng_v, rng_s, &v, &pending);
+  const double wh = hoverSpeed(d);
+  configureSensors(d, wh, rng_v, &v);
+  configureController(d, ds, &v);
+  pending.governor_tau_s = d.governor_tau_s;
+  pending.governor_filter_s = d.governor_filter_s;
+  applyHidden(h, mag, micro, d, ds, rng_s, &v, &pending);
+  placeAboutCog(d, pending, &v);
 
   // ESC governors are designed once for the nominal motor and hover (firmware constants).
   const BemtRotor nominal(d.blade);
   const double v_supply = terminalAtSpeed(d, nominal, d.cells * 4.2, d.r_int_ohm, wh);
-  v.governor = designGovernor(d.motor, d.rotor_inertia, 2.0 * ds.kQ_N_m_per_rad2_s2 * wh, v_supply, governor_tau,
-                              governor_filter);
+  v.governor = designGovernor(d.motor, d.rotor_inertia, 2.0 * ds.kQ_N_m_per_rad2_s2 * wh, v_supply,
+                              pending.governor_tau_s, pending.governor_filter_s);
   v.notes.push_back({"cog_offset_B_m", vecText(v.cog_offset_B_m)});
   v.notes.push_back({"start_soc", fmt(v.battery.soc0)});
   return v;
