@@ -412,25 +412,87 @@ Log assembleLog(const TruthVehicle& v, const SimOptions& o, double logged_s, con
   return log;
 }
 
-}  // namespace
+// One flight's fixed-step loop: controller, ESCs, battery, rigid body and sensors, and the
+// 1 kHz history the log is assembled from.
+class Simulation {
+ public:
+  Simulation(const TruthVehicle& v, const FlightPlan& plan, const SimOptions& o, std::uint64_t noise_seed);
+  Log run(TruthTrace* truth);
 
-Log simulate(const TruthVehicle& v, const FlightPlan& plan, const SimOptions& o, std::uint64_t noise_seed,
-             TruthTrace* truth) {
-  const double h = o.step_s;
-  Rng rng_sensor(noise_seed * 0x2545F4914F6CDD1DULL + 1);
-  Rng rng_est(noise_seed * 0x2545F4914F6CDD1DULL + 2);
-  Rng rng_log(noise_seed * 0x2545F4914F6CDD1DULL + 3);
-  Rng rng_wind(noise_seed * 0x2545F4914F6CDD1DULL + 4);
-  std::vector<std::pair<std::string, std::string>> notes;
+ private:
+  static constexpr double kHistMargin = 0.1;  // history kept before t = 0 for the streams' delays
 
-  WindField wind;
-  if (v.wind) wind.build(v.mean_wind_W_m_s, v.turbulence_sigma_u_m_s, -plan.start_W_m.z(), -o.preroll_s,
-                         plan.duration_s, rng_wind, &notes);
-  VehicleLoads loads(v, wind, h);
+  void configureSensors();
+  void startTrimmed();
+  Setpoint setpointAt(double t);
+  void control(double t);
+  double advance(double t, BodyState* s_t);
+  bool sampleImu(double t, const BodyState& s_t, double vt);
+  void fail(const std::string& why, double t);
 
-  // Sensors.
-  ImuChannelConfig gc = v.gyro, ac = v.accel;
-  if (!o.sensor_errors) {
+  const TruthVehicle& v_;
+  const FlightPlan& plan_;
+  const SimOptions& o_;
+  const double h_;
+  Rng rng_sensor_, rng_est_, rng_log_, rng_wind_;
+  std::vector<std::pair<std::string, std::string>> notes_;
+  WindField wind_;
+  VehicleLoads loads_;
+  ImuChannel gyro_, accel_;
+  EstimatorError est_;
+  Battery battery_;
+  BodyState s_;
+  std::array<double, kRotors> cur_{}, duty_{}, cmd_{};
+  double i_batt_ = 0.0;
+  std::array<SpeedGovernor, kRotors> gov_;
+  std::array<VoltageEsc, kRotors> esc_;
+  Controller ctrl_;
+  Sensed sensed_;
+  long n_pre_ = 0, n_total_ = 0, ctrl_every_ = 1, imu_every_ = 1;
+  std::vector<ImuRecord> hist_;
+  std::vector<CmdRecord> cmds_;
+  // Plan follower.
+  std::size_t seg_ = 0;
+  SegmentState seg_state_;
+  Vector3d hold_offset_ = Vector3d::Zero();
+  bool prev_attitude_ = false;
+  std::array<double, kRotors> psi_{};
+  Vector3d rate_sp_ = Vector3d::Zero();
+  std::string failure_;
+  BodyRates first_;
+  double vbat_filt_ = 0.0;  // the FC's battery voltage, 50 ms filter
+};
+
+Simulation::Simulation(const TruthVehicle& v, const FlightPlan& plan, const SimOptions& o, std::uint64_t noise_seed)
+    : v_(v),
+      plan_(plan),
+      o_(o),
+      h_(o.step_s),
+      rng_sensor_(noise_seed * 0x2545F4914F6CDD1DULL + 1),
+      rng_est_(noise_seed * 0x2545F4914F6CDD1DULL + 2),
+      rng_log_(noise_seed * 0x2545F4914F6CDD1DULL + 3),
+      rng_wind_(noise_seed * 0x2545F4914F6CDD1DULL + 4),
+      loads_(v, wind_, o.step_s),
+      battery_(v.battery),
+      ctrl_(v.ctrl_model, v.ctrl_gains) {
+  if (v.wind) wind_.build(v.mean_wind_W_m_s, v.turbulence_sigma_u_m_s, -plan.start_W_m.z(), -o.preroll_s,
+                          plan.duration_s, rng_wind_, &notes_);
+  configureSensors();
+  startTrimmed();
+  n_pre_ = std::lround(o.preroll_s / h_);
+  n_total_ = n_pre_ + std::lround(plan.duration_s / h_);
+  ctrl_every_ = std::max(1L, std::lround(1.0 / (v.ctrl_gains.rate_Hz * h_)));
+  imu_every_ = std::max(1L, std::lround(1.0 / (v.imu_rate_Hz * h_)));
+  hist_.reserve(static_cast<std::size_t>((plan.duration_s + kHistMargin) * v.imu_rate_Hz) + 8);
+  cmds_.reserve(static_cast<std::size_t>((plan.duration_s + kHistMargin) * v.ctrl_gains.rate_Hz) + 8);
+  seg_state_.p0 = plan.start_W_m;
+  vbat_filt_ = battery_.terminal_V(i_batt_);
+}
+
+// Sensors.
+void Simulation::configureSensors() {
+  ImuChannelConfig gc = v_.gyro, ac = v_.accel;
+  if (!o_.sensor_errors) {
     for (ImuChannelConfig* c : {&gc, &ac}) {
       c->scale_misalign.setIdentity();
       c->bias.setZero();
@@ -439,161 +501,167 @@ Log simulate(const TruthVehicle& v, const FlightPlan& plan, const SimOptions& o,
       c->vib_per_w2 = {};
     }
   }
-  ImuChannel gyro, accel;
-  gyro.configure(gc, v.imu_rate_Hz);
-  accel.configure(ac, v.imu_rate_Hz);
-  EstimatorErrorConfig ec = v.estimator;
-  if (!o.estimator_errors) ec = EstimatorErrorConfig{};
-  EstimatorError est;
-  est.configure(ec, rng_est);
+  gyro_.configure(gc, v_.imu_rate_Hz);
+  accel_.configure(ac, v_.imu_rate_Hz);
+  EstimatorErrorConfig ec = v_.estimator;
+  if (!o_.estimator_errors) ec = EstimatorErrorConfig{};
+  est_.configure(ec, rng_est_);
+}
 
-  Battery battery(v.battery);
-  const Trim trim = trimHover(v, loads, battery, plan.start_W_m);
-  BodyState s = trim.s;
-  std::array<double, kRotors> cur = trim.current, duty = trim.duty, cmd = trim.command;
-  double i_batt = trim.battery_current;
-  std::array<SpeedGovernor, kRotors> gov;
-  std::array<VoltageEsc, kRotors> esc;
+// The hover trim, and every part started there.
+void Simulation::startTrimmed() {
+  const Trim trim = trimHover(v_, loads_, battery_, plan_.start_W_m);
+  s_ = trim.s;
+  cur_ = trim.current;
+  duty_ = trim.duty;
+  cmd_ = trim.command;
+  i_batt_ = trim.battery_current;
   for (int i = 0; i < kRotors; ++i) {
-    gov[i] = SpeedGovernor(v.governor);
-    gov[i].reset(s.w_rad_s[i], duty[i]);
-    esc[i] = VoltageEsc(v.esc_vref_V, v.esc_tau_s);
-    esc[i].reset(duty[i] * v.esc_vref_V);
+    gov_[i] = SpeedGovernor(v_.governor);
+    gov_[i].reset(s_.w_rad_s[i], duty_[i]);
+    esc_[i] = VoltageEsc(v_.esc_vref_V, v_.esc_tau_s);
+    esc_[i].reset(duty_[i] * v_.esc_vref_V);
   }
-  Controller ctrl(v.ctrl_model, v.ctrl_gains);
-  gyro.reset(Vector3d::Zero());
-  accel.reset(Vector3d(0.0, 0.0, -kGravity_m_s2));
-  Sensed sensed;
-  sensed.p_W_m = s.p_W_m;
-  ctrl.reset(sensed, trim.believed[0], trim.believed.tail<3>());
-  const BodyParams& body = v.body;
+  gyro_.reset(Vector3d::Zero());
+  accel_.reset(Vector3d(0.0, 0.0, -kGravity_m_s2));
+  sensed_.p_W_m = s_.p_W_m;
+  ctrl_.reset(sensed_, trim.believed[0], trim.believed.tail<3>());
+}
 
-  const long n_pre = std::lround(o.preroll_s / h);
-  const long n_total = n_pre + std::lround(plan.duration_s / h);
-  const long ctrl_every = std::max(1L, std::lround(1.0 / (v.ctrl_gains.rate_Hz * h)));
-  const long imu_every = std::max(1L, std::lround(1.0 / (v.imu_rate_Hz * h)));
-  const double hist_margin = 0.1;  // history kept before t = 0 for the streams' delays
-  std::vector<ImuRecord> hist;
-  hist.reserve(static_cast<std::size_t>((plan.duration_s + hist_margin) * v.imu_rate_Hz) + 8);
-  std::vector<CmdRecord> cmds;
-  cmds.reserve(static_cast<std::size_t>((plan.duration_s + hist_margin) * v.ctrl_gains.rate_Hz) + 8);
-
-  // Plan follower.
-  std::size_t seg = 0;
-  SegmentState seg_state;
-  seg_state.p0 = plan.start_W_m;
-  Vector3d hold_offset = Vector3d::Zero();
-  bool prev_attitude = false;
-  std::array<double, kRotors> psi{};
-  Vector3d rate_sp = Vector3d::Zero();
-  const double cos80 = std::cos(80.0 * kDeg);
-  std::string failure;
-  const auto fail = [&](const std::string& why, double t) {
-    std::ostringstream m;
-    m << o.case_name << ": " << why << " at t = " << t << " s";
-    if (o.throw_on_failure) throw std::runtime_error(m.str());
-    failure = m.str();
-  };
-
-  BodyRates first;
-  double vbat_filt = battery.terminal_V(i_batt);  // the FC's battery voltage, 50 ms filter
-  for (long n = 0; n < n_total; ++n) {
-    const double t = (n - n_pre) * h;
-    if (n % ctrl_every == 0) {
-      sensed.omega_B_rad_s = gyro.output();
-      sensed.R_WB = est.attitude(s.R_WB);
-      sensed.v_W_m_s = est.velocity(s.v_W_m_s);
-      sensed.p_W_m = est.position(s.p_W_m);
-      vbat_filt += (1.0 - std::exp(-1.0 / (v.ctrl_gains.rate_Hz * 0.05))) * (battery.terminal_V(i_batt) - vbat_filt);
-      sensed.vbat_V = vbat_filt;
-      Setpoint sp;
-      if (t < 0.0) {
-        sp.position_W_m = plan.start_W_m;
-      } else {
-        while (seg + 1 < plan.segments.size() && t >= plan.segments[seg + 1].t0_s) {
-          seg_state = segmentEnd(v, plan.segments[seg], seg_state);
-          ++seg;
-        }
-        sp = segmentSetpoint(v, plan.segments[seg], seg_state, t - plan.segments[seg].t0_s);
-      }
-      // Leaving attitude mode: hold where the vehicle is rather than fly back.
-      if (prev_attitude && !sp.attitude_mode) {
-        const Vector3d planned = sp.position_W_m + hold_offset;
-        hold_offset.x() += sensed.p_W_m.x() - planned.x();
-        hold_offset.y() += sensed.p_W_m.y() - planned.y();
-      }
-      prev_attitude = sp.attitude_mode;
-      sp.position_W_m += hold_offset;
-      const ControllerOutput out = ctrl.update(sensed, sp);
-      cmd = out.command;
-      rate_sp = out.rate_sp_B_rad_s;
-      if (t >= -hist_margin) cmds.push_back({t, cmd});
+// The plan's setpoint at t (the start position during the pre-roll).
+Setpoint Simulation::setpointAt(double t) {
+  Setpoint sp;
+  if (t < 0.0) {
+    sp.position_W_m = plan_.start_W_m;
+  } else {
+    while (seg_ + 1 < plan_.segments.size() && t >= plan_.segments[seg_ + 1].t0_s) {
+      seg_state_ = segmentEnd(v_, plan_.segments[seg_], seg_state_);
+      ++seg_;
     }
-    // ESCs and battery.
-    const double vt = battery.terminal_V(i_batt);
-    for (int i = 0; i < kRotors; ++i) {
-      duty[i] = v.ctrl_model.speed_commands ? gov[i].update(cmd[i], s.w_rad_s[i], h) : esc[i].update(cmd[i], h);
-      loads.in.V[i] = duty[i] * vt;
-      loads.in.excess[i] = cur[i] - quasiSteadyCurrent_A(v.motors[i], loads.in.V[i], s.w_rad_s[i]);
-    }
-    const BodyState s_t = s;
-    stepRkmk3(body, &s, t, h, loads, &first);
-    i_batt = v.avionics_current_A;
-    for (int i = 0; i < kRotors; ++i) {
-      cur[i] = quasiSteadyCurrent_A(v.motors[i], loads.in.V[i], s.w_rad_s[i]) +
-               loads.in.excess[i] * loads.transient(i).decay(2);
-      i_batt += duty[i] * cur[i];
-    }
-    battery.drain(i_batt, h);
-    for (int i = 0; i < kRotors; ++i) {
-      psi[i] = std::fmod(psi[i] + body.rotors[i].spin * s_t.w_rad_s[i] * h, 2.0 * kPi);
-    }
-    if (n % imu_every == 0) {
-      // The IMU at the geometric centre: lever arm from the CoG.
-      const Vector3d r_imu = -v.cog_offset_B_m;
-      const Vector3d& w = s_t.omega_B_rad_s;
-      const Vector3d f_imu = first.specific_force_B + first.omega_dot_B.cross(r_imu) + w.cross(w.cross(r_imu));
-      gyro.sample(w, s_t.w_rad_s, psi, rng_sensor);
-      accel.sample(f_imu, s_t.w_rad_s, psi, rng_sensor);
-      est.step(1.0 / v.imu_rate_Hz, rng_est);
-      // Divergence checks.
-      bool finite = s_t.R_WB.allFinite() && s_t.p_W_m.allFinite() && s_t.v_W_m_s.allFinite() &&
-                    s_t.omega_B_rad_s.allFinite();
-      for (double wi : s_t.w_rad_s) finite = finite && std::isfinite(wi);
-      if (!finite) fail("state not finite", t);
-      if (s_t.R_WB(2, 2) < cos80) fail("tilt exceeded 80 deg", t);
-      for (int i = 0; i < kRotors; ++i) {
-        const Vector3d hub = s_t.p_W_m + s_t.R_WB * body.rotors[i].position_B_m;
-        if (-hub.z() < 0.05 * rotorDiameter(v)) fail("rotor " + std::to_string(i + 1) + " struck the ground", t);
-      }
-      if (!failure.empty()) break;
-      if (t >= -hist_margin) {
-        ImuRecord r;
-        r.t = t;
-        r.gyro = gyro.output();
-        r.accel = accel.output();
-        r.w = s_t.w_rad_s;
-        const Eigen::Quaterniond q(est.attitude(s_t.R_WB));
-        r.q = q.w() >= 0.0 ? Eigen::Vector4d(q.w(), q.x(), q.y(), q.z()) : Eigen::Vector4d(-q.w(), -q.x(), -q.y(), -q.z());
-        r.v_est = est.velocity(s_t.v_W_m_s);
-        r.z_est = est.position(s_t.p_W_m).z();
-        r.vbat = vt;
-        r.p = s_t.p_W_m;
-        r.v = s_t.v_W_m_s;
-        r.omega = s_t.omega_B_rad_s;
-        r.euler = euler321Of(s_t.R_WB);
-        r.rate_sp = rate_sp;
-        hist.push_back(r);
-      }
-    }
+    sp = segmentSetpoint(v_, plan_.segments[seg_], seg_state_, t - plan_.segments[seg_].t0_s);
   }
+  // Leaving attitude mode: hold where the vehicle is rather than fly back.
+  if (prev_attitude_ && !sp.attitude_mode) {
+    const Vector3d planned = sp.position_W_m + hold_offset_;
+    hold_offset_.x() += sensed_.p_W_m.x() - planned.x();
+    hold_offset_.y() += sensed_.p_W_m.y() - planned.y();
+  }
+  prev_attitude_ = sp.attitude_mode;
+  sp.position_W_m += hold_offset_;
+  return sp;
+}
 
+// One controller update on the sensed signals.
+void Simulation::control(double t) {
+  sensed_.omega_B_rad_s = gyro_.output();
+  sensed_.R_WB = est_.attitude(s_.R_WB);
+  sensed_.v_W_m_s = est_.velocity(s_.v_W_m_s);
+  sensed_.p_W_m = est_.position(s_.p_W_m);
+  vbat_filt_ += (1.0 - std::exp(-1.0 / (v_.ctrl_gains.rate_Hz * 0.05))) * (battery_.terminal_V(i_batt_) - vbat_filt_);
+  sensed_.vbat_V = vbat_filt_;
+  const Setpoint sp = setpointAt(t);
+  const ControllerOutput out = ctrl_.update(sensed_, sp);
+  cmd_ = out.command;
+  rate_sp_ = out.rate_sp_B_rad_s;
+  if (t >= -kHistMargin) cmds_.push_back({t, cmd_});
+}
+
+// ESCs, battery and one rigid-body step; s_t: the state at the step start. Returns the
+// battery's terminal voltage over the step.
+double Simulation::advance(double t, BodyState* s_t) {
+  const double vt = battery_.terminal_V(i_batt_);
+  for (int i = 0; i < kRotors; ++i) {
+    duty_[i] = v_.ctrl_model.speed_commands ? gov_[i].update(cmd_[i], s_.w_rad_s[i], h_) : esc_[i].update(cmd_[i], h_);
+    loads_.in.V[i] = duty_[i] * vt;
+    loads_.in.excess[i] = cur_[i] - quasiSteadyCurrent_A(v_.motors[i], loads_.in.V[i], s_.w_rad_s[i]);
+  }
+  *s_t = s_;
+  stepRkmk3(v_.body, &s_, t, h_, loads_, &first_);
+  i_batt_ = v_.avionics_current_A;
+  for (int i = 0; i < kRotors; ++i) {
+    cur_[i] = quasiSteadyCurrent_A(v_.motors[i], loads_.in.V[i], s_.w_rad_s[i]) +
+              loads_.in.excess[i] * loads_.transient(i).decay(2);
+    i_batt_ += duty_[i] * cur_[i];
+  }
+  battery_.drain(i_batt_, h_);
+  for (int i = 0; i < kRotors; ++i) {
+    psi_[i] = std::fmod(psi_[i] + v_.body.rotors[i].spin * s_t->w_rad_s[i] * h_, 2.0 * kPi);
+  }
+  return vt;
+}
+
+// The IMU and estimator sample at the step-start state s_t, the divergence checks and the
+// history record. false: the flight failed.
+bool Simulation::sampleImu(double t, const BodyState& s_t, double vt) {
+  const BodyParams& body = v_.body;
+  // The IMU at the geometric centre: lever arm from the CoG.
+  const Vector3d r_imu = -v_.cog_offset_B_m;
+  const Vector3d& w = s_t.omega_B_rad_s;
+  const Vector3d f_imu = first_.specific_force_B + first_.omega_dot_B.cross(r_imu) + w.cross(w.cross(r_imu));
+  gyro_.sample(w, s_t.w_rad_s, psi_, rng_sensor_);
+  accel_.sample(f_imu, s_t.w_rad_s, psi_, rng_sensor_);
+  est_.step(1.0 / v_.imu_rate_Hz, rng_est_);
+  // Divergence checks.
+  bool finite = s_t.R_WB.allFinite() && s_t.p_W_m.allFinite() && s_t.v_W_m_s.allFinite() &&
+                s_t.omega_B_rad_s.allFinite();
+  for (double wi : s_t.w_rad_s) finite = finite && std::isfinite(wi);
+  if (!finite) fail("state not finite", t);
+  if (s_t.R_WB(2, 2) < std::cos(80.0 * kDeg)) fail("tilt exceeded 80 deg", t);
+  for (int i = 0; i < kRotors; ++i) {
+    const Vector3d hub = s_t.p_W_m + s_t.R_WB * body.rotors[i].position_B_m;
+    if (-hub.z() < 0.05 * rotorDiameter(v_)) fail("rotor " + std::to_string(i + 1) + " struck the ground", t);
+  }
+  if (!failure_.empty()) return false;
+  if (t >= -kHistMargin) {
+    ImuRecord r;
+    r.t = t;
+    r.gyro = gyro_.output();
+    r.accel = accel_.output();
+    r.w = s_t.w_rad_s;
+    const Eigen::Quaterniond q(est_.attitude(s_t.R_WB));
+    r.q = q.w() >= 0.0 ? Eigen::Vector4d(q.w(), q.x(), q.y(), q.z()) : Eigen::Vector4d(-q.w(), -q.x(), -q.y(), -q.z());
+    r.v_est = est_.velocity(s_t.v_W_m_s);
+    r.z_est = est_.position(s_t.p_W_m).z();
+    r.vbat = vt;
+    r.p = s_t.p_W_m;
+    r.v = s_t.v_W_m_s;
+    r.omega = s_t.omega_B_rad_s;
+    r.euler = euler321Of(s_t.R_WB);
+    r.rate_sp = rate_sp_;
+    hist_.push_back(r);
+  }
+  return true;
+}
+
+void Simulation::fail(const std::string& why, double t) {
+  std::ostringstream m;
+  m << o_.case_name << ": " << why << " at t = " << t << " s";
+  if (o_.throw_on_failure) throw std::runtime_error(m.str());
+  failure_ = m.str();
+}
+
+Log Simulation::run(TruthTrace* truth) {
+  BodyState s_t;
+  for (long n = 0; n < n_total_; ++n) {
+    const double t = (n - n_pre_) * h_;
+    if (n % ctrl_every_ == 0) control(t);
+    const double vt = advance(t, &s_t);
+    if (n % imu_every_ == 0 && !sampleImu(t, s_t, vt)) break;
+  }
   const double logged_s =
-      failure.empty() ? plan.duration_s : (hist.empty() ? 0.0 : std::max(0.0, hist.back().t - 0.02));
-  Log log = assembleLog(v, o, logged_s, hist, cmds, rng_log, truth);
-  log.meta = notes;
-  if (!failure.empty()) log.meta.push_back({"failure", failure});
+      failure_.empty() ? plan_.duration_s : (hist_.empty() ? 0.0 : std::max(0.0, hist_.back().t - 0.02));
+  Log log = assembleLog(v_, o_, logged_s, hist_, cmds_, rng_log_, truth);
+  log.meta = notes_;
+  if (!failure_.empty()) log.meta.push_back({"failure", failure_});
   return log;
+}
+
+}  // namespace
+
+Log simulate(const TruthVehicle& v, const FlightPlan& plan, const SimOptions& o, std::uint64_t noise_seed,
+             TruthTrace* truth) {
+  Simulation sim(v, plan, o, noise_seed);
+  return sim.run(truth);
 }
 
 }  // namespace rb::truth
