@@ -83,15 +83,10 @@ double Controller::thrustForCommand_N(double c) const {
   return m_.kT * w * w;
 }
 
-ControllerOutput Controller::update(const Sensed& s, const Setpoint& sp) {
-  ControllerOutput out;
+// Position and velocity loops (NED; z down): the acceleration command, and the velocity
+// integrators' update.
+Vector3d Controller::accelerationCommand(const Sensed& s, const Setpoint& sp) {
   const double g = kGravity_m_s2;
-  const double m = m_.mass_kg;
-  const Matrix3d& R = s.R_WB;
-  const Vector3d b3 = R.col(2);
-  const Vector3d ez(0.0, 0.0, 1.0);
-
-  // Position and velocity loops (NED; z down).
   const Vector3d ep = sp.position_W_m - s.p_W_m;
   Vector3d vsp;
   vsp.x() = g_.pos_kp_xy * ep.x() + sp.velocity_W_m_s.x();
@@ -111,7 +106,16 @@ ControllerOutput Controller::update(const Sensed& s, const Setpoint& sp) {
     vel_i_.x() = std::clamp(vel_i_.x() + g_.vel_ki_xy * ev.x() * dt_, -2.0, 2.0);
     vel_i_.y() = std::clamp(vel_i_.y() + g_.vel_ki_xy * ev.y() * dt_, -2.0, 2.0);
   }
+  return a;
+}
 
+// The desired attitude and the collective thrust for the acceleration command a (or, in
+// attitude mode, for the given roll and pitch with the vertical loop closed).
+Matrix3d Controller::attitudeCommand(const Sensed& s, const Setpoint& sp, Vector3d a, double* collective_N) const {
+  const double g = kGravity_m_s2;
+  const double m = m_.mass_kg;
+  const Vector3d b3 = s.R_WB.col(2);
+  const Vector3d ez(0.0, 0.0, 1.0);
   Matrix3d Rd;
   double T;
   if (!sp.attitude_mode) {
@@ -130,15 +134,22 @@ ControllerOutput Controller::update(const Sensed& s, const Setpoint& sp) {
     Rd = euler321(sp.yaw_rad, sp.pitch_rad, sp.roll_rad);
     T = m * (g - a.z()) / std::max(b3.z(), 0.5);
   }
+  *collective_N = T;
+  return Rd;
+}
 
-  // Attitude: geometric error on SO(3) (Lee et al. 2010).
+// Attitude: geometric error on SO(3) (Lee et al. 2010).
+Vector3d Controller::rateCommand(const Sensed& s, const Setpoint& sp, const Matrix3d& Rd) const {
+  const Matrix3d& R = s.R_WB;
   const Vector3d eR = 0.5 * vee(Rd.transpose() * R - R.transpose() * Rd);
   Vector3d wsp = -g_.att_kp.cwiseProduct(eR);
   wsp.z() += sp.yaw_rate_rad_s;
   for (int k = 0; k < 3; ++k) wsp[k] = std::clamp(wsp[k], -g_.rate_limit[k], g_.rate_limit[k]);
-  out.rate_sp_B_rad_s = wsp;
+  return wsp;
+}
 
-  // Rate PID, derivative on the measurement through a first-order filter.
+// Rate PID, derivative on the measurement through a first-order filter.
+Vector3d Controller::torqueCommand(const Sensed& s, const Vector3d& wsp) {
   const Vector3d& w = s.omega_B_rad_s;
   const double af = 1.0 - std::exp(-2.0 * kPi * g_.dterm_cutoff_Hz * dt_);
   w_filt_prev_ = w_filt_;
@@ -151,18 +162,19 @@ ControllerOutput Controller::update(const Sensed& s, const Setpoint& sp) {
   }
   const Vector3d alpha = g_.rate_kp.cwiseProduct(ew) + rate_i_ - g_.rate_kd.cwiseProduct(dw);
   const Vector3d Jw = m_.inertia_diag_kg_m2.cwiseProduct(w);
-  const Vector3d tau = m_.inertia_diag_kg_m2.cwiseProduct(alpha) + w.cross(Jw);
-  out.torque_B_N_m = tau;
-  out.collective_N = T;
+  return m_.inertia_diag_kg_m2.cwiseProduct(alpha) + w.cross(Jw);
+}
 
-  // Mixer with desaturation: yaw first, then the collective, then roll and pitch scaled.
+// Mixer with desaturation: yaw first, then the collective, then roll and pitch scaled. Sets
+// the rotor thrusts, the commands and the saturation flag of out.
+void Controller::mix(double T, const Vector3d& tau, double vbat_V, ControllerOutput* out) {
   const Vector4d ut = mixer_ * Vector4d(T, 0.0, 0.0, 0.0);
   const Vector4d urp = mixer_ * Vector4d(0.0, tau.x(), tau.y(), 0.0);
   const Vector4d uy = mixer_ * Vector4d(0.0, 0.0, 0.0, tau.z());
   double hi = thrust_max_;
-  if (s.vbat_V > 0.0) {
+  if (vbat_V > 0.0) {
     // A 5 % margin below what the measured voltage can drive (the datasheet relation).
-    const double w_now = std::min(m_.max_speed_rad_s, 0.95 * speedForVoltage_rad_s(m_, s.vbat_V));
+    const double w_now = std::min(m_.max_speed_rad_s, 0.95 * speedForVoltage_rad_s(m_, vbat_V));
     hi = std::min(hi, m_.kT * w_now * w_now);
   }
   const double lo = std::min(thrust_min_, 0.5 * hi);
@@ -206,13 +218,26 @@ ControllerOutput Controller::update(const Sensed& s, const Setpoint& sp) {
     }
   }
   last_saturated_ = sat;
-  out.saturated = sat;
+  out->saturated = sat;
   for (int i = 0; i < kRotors; ++i) {
     const double Ti = std::clamp(u[i], lo, hi);
-    out.thrust_N[i] = Ti;
+    out->thrust_N[i] = Ti;
     const double wi = std::sqrt(Ti / m_.kT);
-    out.command[i] = m_.speed_commands ? wi : std::clamp(steadyVoltage_V(m_, wi), 0.0, m_.max_voltage_V);
+    out->command[i] = m_.speed_commands ? wi : std::clamp(steadyVoltage_V(m_, wi), 0.0, m_.max_voltage_V);
   }
+}
+
+ControllerOutput Controller::update(const Sensed& s, const Setpoint& sp) {
+  ControllerOutput out;
+  const Vector3d a = accelerationCommand(s, sp);
+  double T;
+  const Matrix3d Rd = attitudeCommand(s, sp, a, &T);
+  const Vector3d wsp = rateCommand(s, sp, Rd);
+  out.rate_sp_B_rad_s = wsp;
+  const Vector3d tau = torqueCommand(s, wsp);
+  out.torque_B_N_m = tau;
+  out.collective_N = T;
+  mix(T, tau, s.vbat_V, &out);
   return out;
 }
 

@@ -109,6 +109,14 @@ class Controller {
   const ControllerModel& model() const { return m_; }
   const ControllerGains& gains() const { return g_; }
  private:
+  // The stages of update(), in their order.
+  Eigen::Vector3d accelerationCommand(const Sensed& s, const Setpoint& sp);
+  Eigen::Matrix3d attitudeCommand(const Sensed& s, const Setpoint& sp, Eigen::Vector3d accel_W_m_s2,
+                                  double* collective_N) const;
+  Eigen::Vector3d rateCommand(const Sensed& s, const Setpoint& sp, const Eigen::Matrix3d& R_desired) const;
+  Eigen::Vector3d torqueCommand(const Sensed& s, const Eigen::Vector3d& rate_sp_B_rad_s);
+  void mix(double collective_N, const Eigen::Vector3d& torque_B_N_m, double vbat_V, ControllerOutput* out);
+
   ControllerModel m_;
   ControllerGains g_;
   Eigen::Matrix4d mixer_;
