@@ -232,6 +232,101 @@ std::string Segment::text() const {
   return s.str();
 }
 
+namespace {
+
+// What every segment draw of one plan needs.
+struct PlanContext {
+  const TruthVehicle& v;
+  Hidden hidden;
+  const Envelope& e;
+  double D;      ///< rotor diameter
+  double h_min;  ///< lowest rotor height in diameters
+};
+
+// The kind drawn from the mix weights (one draw).
+SegmentKind drawKind(const MixWeights& w, double wsum, Rng& rng) {
+  const double u = rng.uniform() * wsum;
+  double acc = 0.0;
+  SegmentKind k = SegmentKind::Hover;
+  const std::pair<double, SegmentKind> table[] = {
+      {w.hover, SegmentKind::Hover},         {w.att, SegmentKind::RollDoublet},
+      {w.yaw, SegmentKind::YawDoublet},      {w.translate, SegmentKind::Translate},
+      {w.vertical, SegmentKind::Vertical},   {w.ground_hover, SegmentKind::GroundHover},
+      {w.touch, SegmentKind::TouchAndGo}};
+  for (const auto& [wt, kind] : table) {
+    acc += wt;
+    if (u < acc) {
+      k = kind;
+      break;
+    }
+  }
+  return k;
+}
+
+// A segment of kind k starting from st: its parameters and duration (s.kind may turn a roll
+// doublet into a pitch doublet unless it was forced).
+void drawSegment(const PlanContext& c, SegmentKind k, bool was_forced, const SegmentState& st, Rng& rng, Segment* seg) {
+  const Envelope& e = c.e;
+  Segment& s = *seg;
+  s.kind = k;
+  const double alt = -st.p0.z();
+  switch (k) {
+    case SegmentKind::Hover:
+      s.duration_s = (c.hidden == Hidden::Mass || c.hidden == Hidden::ThrustCoeff || c.hidden == Hidden::BatterySag)
+                         ? rng.uniform(2.0, 4.0)
+                         : rng.uniform(1.0, 2.5);
+      break;
+    case SegmentKind::PitchDoublet:
+    case SegmentKind::RollDoublet:
+      if (!was_forced && rng.uniform() < 0.5) s.kind = SegmentKind::PitchDoublet;
+      s.amplitude = (rng.uniform() < 0.5 ? -1.0 : 1.0) * rng.uniform(e.doublet_min_rad, e.doublet_max_rad);
+      s.width_s = rng.uniform(e.doublet_width_min_s, e.doublet_width_max_s);
+      s.duration_s = 2.0 * s.width_s + rng.uniform(1.5, 2.5);
+      break;
+    case SegmentKind::YawDoublet:
+      s.amplitude = (rng.uniform() < 0.5 ? -1.0 : 1.0) * rng.uniform(e.yaw_rate_min, e.yaw_rate_max);
+      s.width_s = rng.uniform(e.yaw_width_min_s, e.yaw_width_max_s);
+      s.duration_s = 2.0 * s.width_s + rng.uniform(1.0, 2.0);
+      break;
+    case SegmentKind::Translate: {
+      const double vmax = c.hidden == Hidden::None ? e.translate_min + 0.2 * (e.translate_max - e.translate_min)
+                                                   : e.translate_max;
+      s.amplitude = rng.uniform(e.translate_min, vmax);
+      const double cruise = rng.uniform(1.5, 3.0);
+      s.width_s = s.amplitude * (cruise + s.amplitude / e.accel_limit);  // distance
+      s.heading_rad = rng.uniform(0.0, 2.0 * kPi);
+      s.duration_s = trapezoidTime(s.width_s, s.amplitude, e.accel_limit) + rng.uniform(1.0, 1.5);
+      break;
+    }
+    case SegmentKind::Vertical: {
+      const double speed = rng.uniform(e.vertical_min, e.vertical_max);
+      const double want = speed * rng.uniform(1.0, 2.0) + speed * speed / e.vertical_accel;
+      const double room_up = e.max_alt_m - alt, room_down = alt - e.min_alt_m;
+      bool up = rng.uniform() < 0.5;
+      if (room_up < want && room_down >= want) up = false;
+      if (room_down < want && room_up >= want) up = true;
+      const double room = up ? room_up : room_down;
+      const double dist = std::clamp(want, 0.0, std::max(room, 0.0));
+      s.amplitude = up ? speed : -speed;
+      s.width_s = dist;
+      s.duration_s = trapezoidTime(dist, speed, e.vertical_accel) + rng.uniform(1.0, 1.5);
+      break;
+    }
+    case SegmentKind::GroundHover:
+    case SegmentKind::TouchAndGo: {
+      // Touch and go: down to the lowest height and straight back; ground hover: anywhere
+      // between the lowest height and 3 diameters.
+      s.amplitude = k == SegmentKind::TouchAndGo ? c.h_min : rng.uniform(c.h_min, 3.0);
+      const double d = std::fabs((-(s.amplitude * c.D) - rotorZ(c.v)) - st.p0.z());
+      const double tm = trapezoidTime(d, e.ground_speed, 0.5 * e.vertical_accel);
+      s.duration_s = (k == SegmentKind::TouchAndGo ? 2.0 * tm : tm) + rng.uniform(1.0, 2.0);
+      break;
+    }
+  }
+}
+
+}  // namespace
+
 FlightPlan makePlan(const TruthVehicle& v, Hidden hidden, double magnitude, double duration_s, std::uint64_t seed) {
   Rng rng(seed);
   const Envelope& e = envelope(v);
@@ -254,6 +349,7 @@ FlightPlan makePlan(const TruthVehicle& v, Hidden hidden, double magnitude, doub
     t = s.duration_s;
   }
   const double h_min = ground ? std::max(magnitude, 0.3) : 3.0;  // rotor heights in diameters
+  const PlanContext c{v, hidden, e, D, h_min};
   // The segments that excite the hidden effect come first (in random order), then random ones.
   std::vector<SegmentKind> forced = primarySegments(hidden);
   for (std::size_t i = forced.size(); i > 1; --i) std::swap(forced[i - 1], forced[rng.integer(0, static_cast<int>(i) - 1)]);
@@ -261,81 +357,13 @@ FlightPlan makePlan(const TruthVehicle& v, Hidden hidden, double magnitude, doub
   while (t < duration_s) {
     Segment s;
     s.t0_s = t;
-    const double u = rng.uniform() * wsum;
-    double acc = 0.0;
-    SegmentKind k = SegmentKind::Hover;
-    const std::pair<double, SegmentKind> table[] = {
-        {w.hover, SegmentKind::Hover},         {w.att, SegmentKind::RollDoublet},
-        {w.yaw, SegmentKind::YawDoublet},      {w.translate, SegmentKind::Translate},
-        {w.vertical, SegmentKind::Vertical},   {w.ground_hover, SegmentKind::GroundHover},
-        {w.touch, SegmentKind::TouchAndGo}};
-    for (const auto& [wt, kind] : table) {
-      acc += wt;
-      if (u < acc) {
-        k = kind;
-        break;
-      }
-    }
+    SegmentKind k = drawKind(w, wsum, rng);
     bool was_forced = false;
     if (next_forced < forced.size()) {
       k = forced[next_forced++];
       was_forced = true;
     }
-    s.kind = k;
-    const double alt = -st.p0.z();
-    switch (k) {
-      case SegmentKind::Hover:
-        s.duration_s = (hidden == Hidden::Mass || hidden == Hidden::ThrustCoeff || hidden == Hidden::BatterySag)
-                           ? rng.uniform(2.0, 4.0)
-                           : rng.uniform(1.0, 2.5);
-        break;
-      case SegmentKind::PitchDoublet:
-      case SegmentKind::RollDoublet:
-        if (!was_forced && rng.uniform() < 0.5) s.kind = SegmentKind::PitchDoublet;
-        s.amplitude = (rng.uniform() < 0.5 ? -1.0 : 1.0) * rng.uniform(e.doublet_min_rad, e.doublet_max_rad);
-        s.width_s = rng.uniform(e.doublet_width_min_s, e.doublet_width_max_s);
-        s.duration_s = 2.0 * s.width_s + rng.uniform(1.5, 2.5);
-        break;
-      case SegmentKind::YawDoublet:
-        s.amplitude = (rng.uniform() < 0.5 ? -1.0 : 1.0) * rng.uniform(e.yaw_rate_min, e.yaw_rate_max);
-        s.width_s = rng.uniform(e.yaw_width_min_s, e.yaw_width_max_s);
-        s.duration_s = 2.0 * s.width_s + rng.uniform(1.0, 2.0);
-        break;
-      case SegmentKind::Translate: {
-        const double vmax = hidden == Hidden::None ? e.translate_min + 0.2 * (e.translate_max - e.translate_min)
-                                                   : e.translate_max;
-        s.amplitude = rng.uniform(e.translate_min, vmax);
-        const double cruise = rng.uniform(1.5, 3.0);
-        s.width_s = s.amplitude * (cruise + s.amplitude / e.accel_limit);  // distance
-        s.heading_rad = rng.uniform(0.0, 2.0 * kPi);
-        s.duration_s = trapezoidTime(s.width_s, s.amplitude, e.accel_limit) + rng.uniform(1.0, 1.5);
-        break;
-      }
-      case SegmentKind::Vertical: {
-        const double speed = rng.uniform(e.vertical_min, e.vertical_max);
-        const double want = speed * rng.uniform(1.0, 2.0) + speed * speed / e.vertical_accel;
-        const double room_up = e.max_alt_m - alt, room_down = alt - e.min_alt_m;
-        bool up = rng.uniform() < 0.5;
-        if (room_up < want && room_down >= want) up = false;
-        if (room_down < want && room_up >= want) up = true;
-        const double room = up ? room_up : room_down;
-        const double dist = std::clamp(want, 0.0, std::max(room, 0.0));
-        s.amplitude = up ? speed : -speed;
-        s.width_s = dist;
-        s.duration_s = trapezoidTime(dist, speed, e.vertical_accel) + rng.uniform(1.0, 1.5);
-        break;
-      }
-      case SegmentKind::GroundHover:
-      case SegmentKind::TouchAndGo: {
-        // Touch and go: down to the lowest height and straight back; ground hover: anywhere
-        // between the lowest height and 3 diameters.
-        s.amplitude = k == SegmentKind::TouchAndGo ? h_min : rng.uniform(h_min, 3.0);
-        const double d = std::fabs((-(s.amplitude * D) - rotorZ(v)) - st.p0.z());
-        const double tm = trapezoidTime(d, e.ground_speed, 0.5 * e.vertical_accel);
-        s.duration_s = (k == SegmentKind::TouchAndGo ? 2.0 * tm : tm) + rng.uniform(1.0, 2.0);
-        break;
-      }
-    }
+    drawSegment(c, k, was_forced, st, rng, &s);
     plan.segments.push_back(s);
     st = segmentEnd(v, s, st);
     t += s.duration_s;
