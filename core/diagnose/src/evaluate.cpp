@@ -160,6 +160,8 @@ void judge(const Candidate& c, const FitOutcome& fit, double cost_off, const Est
   // length error in pdot and qdot only; an inertia error in one axis).
   const double closed = std::isfinite(cr->heldout_closed_pct) ? cr->heldout_closed_pct / 100.0 : 0.0;
   const bool conditioned = std::isfinite(fit.condition) && fit.condition < 1e12;
+  const bool credible = closed >= th.supported_share && (e.significant || !e.at_bound.empty());
+  bool harm_said = false;
   if (!c.params.empty() && (!conditioned || e.worst_rel_sigma > 10.0)) {
     cr->verdict = Verdict::NotIdentifiable;
     cr->reason = "its parameters are not determined by this log (condition " + fmt("%.2g", fit.condition) +
@@ -174,8 +176,7 @@ void judge(const Candidate& c, const FitOutcome& fit, double cost_off, const Est
   } else if (!std::isfinite(cr->heldout_closed_pct)) {
     cr->verdict = Verdict::NotSupported;
     cr->reason = "the held-out gap is at the noise floor: nothing to explain";
-  } else if (closed >= th.supported_share && (e.significant || !e.at_bound.empty()) &&
-             cr->effect_pct < (c.needs == Needs::Motor ? th.min_speed_pct : th.min_effect_pct)) {
+  } else if (credible && cr->effect_pct < (c.needs == Needs::Motor ? th.min_speed_pct : th.min_effect_pct)) {
     // Real but small: below what the preset's own measurements are good to.
     cr->verdict = Verdict::NotSupported;
     cr->reason = "closes " + fmt("%.0f", 100.0 * closed) + " % of the held-out gap above the noise floor, but it is small: " +
@@ -183,7 +184,7 @@ void judge(const Candidate& c, const FitOutcome& fit, double cost_off, const Est
                  (c.needs == Needs::Motor ? " % of the rotor speeds (below " + fmt("%.2g", th.min_speed_pct)
                                           : " % of the flight's torque or of the weight (below " + fmt("%.2g", th.min_effect_pct)) +
                  " %)";
-  } else if (closed >= th.supported_share && (e.significant || !e.at_bound.empty()) && !cr->harmed.empty()) {
+  } else if (credible && !cr->harmed.empty()) {
     // The right effect brings every channel it acts on closer; one that helps some channels and
     // makes another with a real gap of its own worse is a compromise between unlike errors (a
     // common motor scale fitted to motors that differ from each other, a yaw-torque change that
@@ -191,7 +192,8 @@ void judge(const Candidate& c, const FitOutcome& fit, double cost_off, const Est
     cr->verdict = Verdict::NotSupported;
     cr->reason = "closes " + fmt("%.0f", 100.0 * closed) + " % of the held-out gap above the noise floor, but makes " +
                  channelNames(cr->harmed) + " worse: the channels disagree on the change, so it is not this effect";
-  } else if (closed >= th.supported_share && (e.significant || !e.at_bound.empty())) {
+    harm_said = true;
+  } else if (credible) {
     cr->verdict = Verdict::Supported;
     cr->reason = "closes " + fmt("%.0f", 100.0 * closed) + " % of the held-out gap above the noise floor";
   } else {
@@ -202,7 +204,7 @@ void judge(const Candidate& c, const FitOutcome& fit, double cost_off, const Est
   // A bound is not an uncertainty: there the data want more than the library allows.
   if (!e.at_bound.empty() && cr->verdict != Verdict::NotIdentifiable)
     cr->reason += "; fitted at its bound (" + e.at_bound + "): the data want more than the library allows";
-  if (!cr->harmed.empty() && cr->reason.find(" worse") == std::string::npos)
+  if (!cr->harmed.empty() && !harm_said)
     cr->reason += "; makes " + channelNames(cr->harmed) + " worse";
 }
 
