@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <random>
 #include <string>
@@ -144,6 +145,31 @@ TEST(Diagnose, ASlowLogIsJudgedInOutputError) {
     }
   EXPECT_EQ(r.decided_by, "output error");
   EXPECT_EQ(r.top_effect, "inertia_x") << r.summary;
+}
+
+// The harm rule. The truth is 20 % heavier with 20 % longer arms: a kT fitted to the thrust gap
+// (about 1 / 1.2) closes az but makes the roll and pitch torques, already too small, smaller
+// still. It cannot be the effect; mass, which leaves the torques alone, is.
+TEST(Diagnose, ACandidateThatHarmsAChannelWithARealGapIsNotSupported) {
+  const rb::Vehicle nominal = rb::loadVehicle("enroute_qc730");
+  rb::Vehicle truth = nominal;
+  truth.mass_kg *= 1.2;
+  for (int i = 0; i < truth.n_rotors; ++i) truth.rotors[static_cast<std::size_t>(i)].r_B_m.head<2>() *= 1.2;
+  rb::diag::LogSet set;
+  set.train.push_back(rbtest::fly(truth, rb::loadManeuver("roll_doublet_cl")));
+  set.holdout.push_back(rbtest::fly(truth, rb::loadManeuver("pitch_doublet_cl")));
+  set.split = "by maneuver";
+  const rb::diag::DiagnosisResult r = rb::diag::diagnoseData(nominal, set, {});
+  const rb::diag::CandidateResult* kT = nullptr;
+  for (const rb::diag::CandidateResult& c : r.ranked)
+    if (c.name == "kT") kT = &c;
+  ASSERT_NE(kT, nullptr);
+  std::printf("kT: %s\ntop effect: %s\n", kT->reason.c_str(), r.top_effect.c_str());
+  EXPECT_GT(kT->heldout_closed_pct, 15.0) << kT->reason;  // it does close the thrust gap
+  EXPECT_NE(kT->verdict, rb::diag::Verdict::Supported) << kT->reason;
+  EXPECT_FALSE(kT->harmed.empty()) << kT->reason;
+  EXPECT_NE(kT->reason.find("worse"), std::string::npos) << kT->reason;
+  EXPECT_NE(r.top_effect, "kT") << r.summary;
 }
 
 }  // namespace
