@@ -172,4 +172,33 @@ TEST(Diagnose, ACandidateThatHarmsAChannelWithARealGapIsNotSupported) {
   EXPECT_NE(r.top_effect, "kT") << r.summary;
 }
 
+// A candidate judged on both replays (kQ with a PMSM) takes only the rotor speeds from the motor
+// replay: its body channels, az among them, are the equation error's, the same gaps as every
+// other candidate's, and not the motor replay's az, which follows the speeds it predicted itself.
+TEST(Diagnose, ACandidateOnBothReplaysKeepsTheEquationErrorBodyChannels) {
+  const rb::Vehicle nominal = rb::loadVehicle("enroute_qc730");
+  rb::Vehicle truth = nominal;
+  truth.prop.kQ_N_m_s2 *= 1.3;
+  rb::diag::LogSet set;
+  set.train.push_back(rbtest::fly(truth, rb::loadManeuver("yaw_doublet_cl")));
+  set.holdout.push_back(rbtest::fly(truth, rb::loadManeuver("roll_doublet_cl")));
+  set.split = "by maneuver";
+  const rb::diag::DiagnosisResult r = rb::diag::diagnoseData(nominal, set, {});
+  double az_nominal = NAN;
+  for (const rb::diag::ChannelGap& g : r.nominal)
+    if (g.channel == rb::diag::Channel("az")) az_nominal = g.before.rmse;
+  ASSERT_TRUE(std::isfinite(az_nominal));
+  bool seen_w = false;
+  for (const rb::diag::CandidateResult& c : r.ranked) {
+    if (c.name != "kQ") continue;
+    for (const rb::diag::ChannelGap& g : c.heldout) {
+      if (g.channel == rb::diag::Channel("az")) {
+        EXPECT_DOUBLE_EQ(g.before.rmse, az_nominal);
+      }
+      seen_w = seen_w || g.channel.isRotorSpeed();
+    }
+  }
+  EXPECT_TRUE(seen_w) << "kQ was not judged on the rotor speeds";
+}
+
 }  // namespace
