@@ -73,9 +73,11 @@ if(TARGET rotorbench_ui)
     add_test(NAME Gui.ScreenshotRollDoublet
       COMMAND sh -c "'${XVFB_RUN}' -a -s '-screen 0 1600x1000x24' '$<TARGET_FILE:rotorbench>' gui --maneuver roll_doublet --frames 120 --screenshot '${CMAKE_CURRENT_BINARY_DIR}/gui_roll_doublet.png' && '$<TARGET_FILE:gui_screenshot_check>' '${CMAKE_CURRENT_BINARY_DIR}/gui_roll_doublet.png'")
     set_tests_properties(Gui.ScreenshotRollDoublet PROPERTIES TIMEOUT 300)
+    # The identify panel fits the Crazyflie stand ramp from the data directory; without it the
+    # test skips (exit 77) with one line naming the missing file.
     add_test(NAME Gui.ScreenshotIdentify
-      COMMAND sh -c "'${XVFB_RUN}' -a -s '-screen 0 1600x1000x24' '$<TARGET_FILE:rotorbench>' gui --identify thrust --frames 20 --screenshot '${CMAKE_CURRENT_BINARY_DIR}/gui_identify.png' && '$<TARGET_FILE:gui_screenshot_check>' '${CMAKE_CURRENT_BINARY_DIR}/gui_identify.png' --identify")
-    set_tests_properties(Gui.ScreenshotIdentify PROPERTIES TIMEOUT 300)
+      COMMAND sh -c "f=\"\${ROTORBENCH_DATA_DIR:-${ROTORBENCH_DATA_DIR}}/thruststand/crazyflie/cf21_bitcraze2021__cf2.1-stock-prop.csv\"; [ -e \"\$f\" ] || { echo \"skipped: data set absent: \$f (Crazyflie stand ramps, IMRCLab/crazyflie-data-collection; set ROTORBENCH_DATA_DIR)\"; exit 77; }; '${XVFB_RUN}' -a -s '-screen 0 1600x1000x24' '$<TARGET_FILE:rotorbench>' gui --identify thrust --frames 20 --screenshot '${CMAKE_CURRENT_BINARY_DIR}/gui_identify.png' && '$<TARGET_FILE:gui_screenshot_check>' '${CMAKE_CURRENT_BINARY_DIR}/gui_identify.png' --identify")
+    set_tests_properties(Gui.ScreenshotIdentify PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
     # Reads the thesis doublets from $ROTORBENCH_DATA_DIR (else the configured directory), as the
     # gtest tests do; without them it skips (exit 77) with one line naming the missing file.
     add_test(NAME Gui.ScreenshotDiagnosis

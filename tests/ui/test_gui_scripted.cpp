@@ -147,6 +147,7 @@ TEST_F(GuiScripted, ReplayingARecordedLogReproducesItsRollRate) {
 TEST_F(GuiScripted, IdentifyPanelFitsTheStandAndAppliesTheFragmentToTheLiveVehicle) {
   // The panel's calls: run the thrust-stand tool on the real Crazyflie ramp, write the fragment,
   // apply it to the Crazyflie preset; the live model then flies with the identified kT.
+  RB_REQUIRE_DATA("thruststand/crazyflie/cf21_bitcraze2021__cf2.1-stock-prop.csv");
   ASSERT_EQ(app.bench().loadVehicle("crazyflie21_brushed"), "");
   ASSERT_EQ(app.startIdentify("thrust"), "") << app.ui().identify.error;
   const rbui::IdentifySession& s = app.ui().identify;
