@@ -109,20 +109,38 @@ double equationErrorNoise(const LogData& raw, const Channel& c, double smoothing
 // `raws` (same order as ps) are the logs of equation-error predictions; empty for output error.
 GapMetrics pooledGap(const std::vector<Prediction>& ps, const Channel& c, const std::vector<LogData>* raws,
                      double smoothing_s, const Vehicle* nominal) {
-  std::vector<double> m, p;
+  if (raws && nominal) return pooledGap(ps, c, pooledEquationErrorNoise(*raws, c, smoothing_s, *nominal));
   double noise2 = 0.0;
   int logs = 0;
-  for (std::size_t i = 0; i < ps.size(); ++i) {
-    const Prediction& pr = ps[i];
+  for (const Prediction& pr : ps) {
+    const auto im = pr.measured.find(c);
+    if (im == pr.measured.end() || !pr.predicted.count(c)) continue;
+    const double nf = noiseFloor(pr.t_s, im->second);
+    if (std::isfinite(nf)) noise2 += nf * nf, ++logs;
+  }
+  return pooledGap(ps, c, logs ? std::sqrt(noise2 / logs) : 0.0);
+}
+
+GapMetrics pooledGap(const std::vector<Prediction>& ps, const Channel& c, double noise_floor) {
+  std::vector<double> m, p;
+  for (const Prediction& pr : ps) {
     const auto im = pr.measured.find(c);
     const auto ip = pr.predicted.find(c);
     if (im == pr.measured.end() || ip == pr.predicted.end()) continue;
     m.insert(m.end(), im->second.begin(), im->second.end());
     p.insert(p.end(), ip->second.begin(), ip->second.end());
-    const double nf = raws && nominal ? equationErrorNoise((*raws)[i], c, smoothing_s, *nominal) : noiseFloor(pr.t_s, im->second);
+  }
+  return gapMetrics(m, p, noise_floor);
+}
+
+double pooledEquationErrorNoise(const std::vector<LogData>& raws, const Channel& c, double smoothing_s, const Vehicle& v) {
+  double noise2 = 0.0;
+  int logs = 0;
+  for (const LogData& raw : raws) {
+    const double nf = equationErrorNoise(raw, c, smoothing_s, v);
     if (std::isfinite(nf)) noise2 += nf * nf, ++logs;
   }
-  return gapMetrics(m, p, logs ? std::sqrt(noise2 / logs) : 0.0);
+  return logs ? std::sqrt(noise2 / logs) : 0.0;
 }
 
 // The unit a channel's gap is counted in over logs (scoring.hpp channelUnit): the measured

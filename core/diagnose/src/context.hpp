@@ -37,6 +37,11 @@ double equationErrorNoise(const LogData& raw, const Channel& c, double smoothing
 // `raws` (same order as ps) are the logs of equation-error predictions; empty for output error.
 GapMetrics pooledGap(const std::vector<Prediction>& ps, const Channel& c, const std::vector<LogData>* raws = nullptr,
                      double smoothing_s = 0.0, const Vehicle* nominal = nullptr);
+// The same with the noise floor given (samples pooled, noise_floor copied into the result).
+GapMetrics pooledGap(const std::vector<Prediction>& ps, const Channel& c, double noise_floor);
+// The equation-error noise floor of a channel RMS-averaged over the logs whose floor is known
+// (0 if none is).
+double pooledEquationErrorNoise(const std::vector<LogData>& raws, const Channel& c, double smoothing_s, const Vehicle& v);
 
 // The unit a channel's gap is counted in over logs (scoring.hpp channelUnit): the measured
 // signal's standard deviation, at least three noise floors.
@@ -94,10 +99,16 @@ struct Context {
   bool output_mode = false;
 
   // Gap of held-out predictions on one channel, with the noise floor of the replay that made it.
+  // The held-out logs' equation-error floors are the same for every candidate: computed once per
+  // channel (each is O(rows) per rotor, and every candidate asks for every channel twice).
   GapMetrics gap(const std::vector<Prediction>& ps, const Channel& c) const {
-    const bool eq = !output_mode && !c.isRotorSpeed();
-    return pooledGap(ps, c, eq ? &holdout : nullptr, o.smoothing_s, &nominal);
+    if (output_mode || c.isRotorSpeed()) return pooledGap(ps, c);
+    auto it = hold_eq_noise.find(c);
+    if (it == hold_eq_noise.end())
+      it = hold_eq_noise.emplace(c, pooledEquationErrorNoise(holdout, c, o.smoothing_s, nominal)).first;
+    return pooledGap(ps, c, it->second);
   }
+  mutable std::map<Channel, double> hold_eq_noise;
 
   // Output error of a vehicle on the training or held-out logs, driven by the measured speeds.
   bool outputPredict(const Vehicle& v, bool on_holdout, double time_offset_s, std::vector<Prediction>* out) const {
