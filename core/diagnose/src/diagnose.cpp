@@ -368,8 +368,7 @@ DiagnosisResult diagnoseData(const Vehicle& nominal, const LogSet& data, const D
   return res;
 }
 
-DiagnosisResult diagnose(const DiagnoseOptions& o) {
-  const Vehicle v = loadVehicle(o.vehicle, {}, o.fragments);
+LogSet loadLogSet(const DiagnoseOptions& o) {
   const auto load = [&](const std::string& f) {
     alog::MapOptions mo;
     mo.mapping = o.mapping;
@@ -392,7 +391,12 @@ DiagnosisResult diagnose(const DiagnoseOptions& o) {
     }
     set.split = "by time: the first " + fmt("%.0f", 100.0 * o.split) + " % of each log trains, the rest is held out";
   }
-  return diagnoseData(v, set, o);
+  return set;
+}
+
+DiagnosisResult diagnose(const DiagnoseOptions& o) {
+  const Vehicle v = loadVehicle(o.vehicle, {}, o.fragments);
+  return diagnoseData(v, loadLogSet(o), o);
 }
 
 }  // namespace rb::diag

@@ -37,6 +37,9 @@ struct LogSet {
 
 /// Load vehicle and logs, split, diagnose. Throws InputError for bad input.
 DiagnosisResult diagnose(const DiagnoseOptions& o);
+/// The logs of `o` loaded (through o.mapping, rotors numbered as o.vehicle) and split into
+/// training and held-out parts, as diagnose() does. Throws InputError for bad input.
+LogSet loadLogSet(const DiagnoseOptions& o);
 /// The diagnosis proper, on loaded data (also what diagnose-bench calls).
 DiagnosisResult diagnoseData(const Vehicle& nominal, const LogSet& data, const DiagnoseOptions& o);
 
