@@ -17,6 +17,7 @@ option(ROTORBENCH_BUILD_GUI "Build the interactive workbench (Dear ImGui, GLFW, 
 option(ROTORBENCH_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(ROTORBENCH_FUZZ "Build the libFuzzer targets (needs clang: CXX=clang++)" OFF)
 option(ROTORBENCH_X86_64_V2 "On x86-64, compile for x86-64-v2 (SSE4.2, POPCNT): every x86-64 CPU since about 2009" ON)
+option(ROTORBENCH_BUILD_PYTHON "Build the Python module rotorbench (pybind11, numpy; app/python)" ON)
 
 # The public data sets (thesis doublets, Crazyflie flights, stands, propellers, autopilot logs):
 # read by the tests and by the workbench's default diagnosis. Absent data skips those tests.
@@ -71,6 +72,12 @@ if(ROTORBENCH_IPO AND CMAKE_BUILD_TYPE STREQUAL "Release" AND NOT ROTORBENCH_SAN
   add_link_options(-Wno-stringop-overflow -Wno-restrict)
 endif()
 
+# The Python extension is a shared object that links the core's static libraries, so they must be
+# position-independent code.
+if(ROTORBENCH_BUILD_PYTHON)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
+
 add_subdirectory(core)
 if(ROTORBENCH_BUILD_GUI)
   add_subdirectory(ui)
@@ -79,5 +86,8 @@ add_subdirectory(app)
 if(ROTORBENCH_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+  if(TARGET _rotorbench)
+    add_subdirectory(tests/python)
+  endif()
 endif()
 

@@ -5,3 +5,7 @@ if(ROTORBENCH_BUILD_GUI)
   target_link_libraries(rotorbench PRIVATE rotorbench_ui)
   target_compile_definitions(rotorbench PRIVATE ROTORBENCH_HAVE_GUI=1)
 endif()
+
+if(ROTORBENCH_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()

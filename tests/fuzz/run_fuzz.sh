@@ -16,7 +16,7 @@ secs="${2:-20}"
 seed="${FUZZ_SEED:-1}"
 mkdir -p "$build"
 CXX=clang++ cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
-  -DROTORBENCH_FUZZ=ON -DROTORBENCH_SANITIZE=ON -DROTORBENCH_BUILD_GUI=OFF -DROTORBENCH_BUILD_BENCHMARKS=OFF \
+  -DROTORBENCH_FUZZ=ON -DROTORBENCH_SANITIZE=ON -DROTORBENCH_BUILD_GUI=OFF -DROTORBENCH_BUILD_BENCHMARKS=OFF -DROTORBENCH_BUILD_PYTHON=OFF \
   > "$build/configure.log" 2>&1 || { cat "$build/configure.log"; exit 1; }
 cmake --build "$build" -j"$(nproc)" --target fuzz_all > "$build/fuzz_build.log" 2>&1 || { tail -40 "$build/fuzz_build.log"; exit 1; }
 status=0
