@@ -120,3 +120,29 @@ def test_as_frame_gives_a_dataframe(qc730):
     pd = pytest.importorskip("pandas", reason="pandas is not installed: the as_frame path is not tested")
     r = rb.simulate(qc730, maneuver="hover", duration=0.01, as_frame=True)
     assert isinstance(r.frame, pd.DataFrame) and list(r.frame.columns) == list(r.columns)
+
+
+def test_the_gil_is_released_while_the_engine_runs(qc730):
+    import threading
+    import time
+
+    done = threading.Event()
+    out = {}
+
+    def fly():
+        t0 = time.perf_counter()
+        out["r"] = rb.simulate(qc730, maneuver="hover", duration=60.0, log_rate=10)
+        out["wall"] = time.perf_counter() - t0
+        done.set()
+
+    th = threading.Thread(target=fly)
+    th.start()
+    # This loop runs only while the other thread does not hold the GIL: were it held through the
+    # whole run, one gap between two iterations would last the run's wall time.
+    last, gap = time.perf_counter(), 0.0
+    while not done.is_set():
+        now = time.perf_counter()
+        gap, last = max(gap, now - last), now
+    th.join()
+    assert out["r"].summary["steps"] == 600000
+    assert gap < 0.5 * out["wall"], (gap, out["wall"])
