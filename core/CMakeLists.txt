@@ -1,7 +1,7 @@
 # The engine and its tools, one static library per module. Dependencies point one way, and each
 # module's headers are visible only to the modules that link it:
 #
-#   physics   <- io <- sim
+#   physics   <- io <- sim      <- batch
 #                 ^ <- logs     <- diagnose <- verify
 #                 ^ <- identify              (verify also uses sim and truth)
 #   truth  (links only Eigen: shares no code with the engine)
@@ -31,6 +31,20 @@ target_compile_definitions(rotorbench_io PRIVATE ROTORBENCH_SOURCE_PRESETS="${PR
 rotorbench_module(sim
   SOURCES control.cpp trim.cpp maneuver.cpp simulation.cpp realtime.cpp metrics.cpp validation.cpp
   PUBLIC rotorbench_io)
+
+# Batched stepping: the lean-path derivative vectorised across vehicles. Its kernel is compiled
+# three times (x86-64-v2, -v3 = AVX2, -v4 = AVX-512) and chosen at run time from the CPU; no FMA
+# contraction in any variant, so that all three give the same bits as the scalar engine; no LTO
+# for them, so that code built for one instruction set is never merged into another's.
+rotorbench_module(batch
+  SOURCES batch_sim.cpp isa.cpp kernel_baseline.cpp kernel_avx2.cpp kernel_avx512.cpp
+  PUBLIC rotorbench_sim)
+set(rb_kernel_flags -ffp-contract=off -fno-math-errno -fno-lto -Wno-psabi)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  set_source_files_properties(batch/src/kernel_avx2.cpp PROPERTIES COMPILE_OPTIONS "${rb_kernel_flags};-march=x86-64-v3")
+  set_source_files_properties(batch/src/kernel_avx512.cpp PROPERTIES COMPILE_OPTIONS "${rb_kernel_flags};-march=x86-64-v4;-mprefer-vector-width=512")
+endif()
+set_source_files_properties(batch/src/kernel_baseline.cpp PROPERTIES COMPILE_OPTIONS "${rb_kernel_flags}")
 
 rotorbench_module(logs
   SOURCES autopilot_log.cpp ulog.cpp ulog_parser.cpp ulog_data.cpp dataflash.cpp dataflash_scanner.cpp

@@ -35,6 +35,8 @@ rotorbench_tests(io LINK rotorbench_io
 rotorbench_tests(sim LINK rotorbench_sim
   TESTS test_control test_trim test_metrics test_simulation test_maneuver test_realtime test_presets
         test_allocation)
+rotorbench_tests(batch LINK rotorbench_batch
+  TESTS test_batch_sim test_isa test_kernel)
 rotorbench_tests(logs LINK rotorbench_logs
   TESTS test_ulog test_dataflash test_blackbox test_channel_map)
 rotorbench_tests(identify LINK rotorbench_identify
@@ -56,7 +58,7 @@ if(ROTORBENCH_BUILD_BENCHMARKS)
   add_executable(rotorbench_bench bench/bench_step.cpp bench/bench_logs.cpp)
   target_include_directories(rotorbench_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(rotorbench_bench PRIVATE ROTORBENCH_DATA_DIR="${ROTORBENCH_DATA_DIR}")
-  target_link_libraries(rotorbench_bench PRIVATE rotorbench_sim rotorbench_logs benchmark::benchmark)
+  target_link_libraries(rotorbench_bench PRIVATE rotorbench_sim rotorbench_batch rotorbench_logs benchmark::benchmark)
 endif()
 
 # GUI tests: need rotorbench_ui; the screenshot and scripted tests run under xvfb-run.

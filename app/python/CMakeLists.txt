@@ -26,15 +26,9 @@ set(_rb_pkg_dir "${ROTORBENCH_PYTHON_BUILD_DIR}/rotorbench")
 
 pybind11_add_module(_rotorbench
   src/module.cpp src/errors.cpp src/bind_vehicle.cpp src/bind_sim.cpp src/bind_logs.cpp
-  src/bind_diagnose.cpp src/bind_identify.cpp)
+  src/bind_diagnose.cpp src/bind_identify.cpp src/bind_batch.cpp)
 target_link_libraries(_rotorbench PRIVATE rotorbench_diagnose rotorbench_identify rotorbench_sim rotorbench_logs
-                                          Threads::Threads)
-# Batched stepping (core/batch), bound in bind_batch.cpp.
-if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/src/bind_batch.cpp" AND TARGET rotorbench_batch)
-  target_sources(_rotorbench PRIVATE src/bind_batch.cpp)
-  target_link_libraries(_rotorbench PRIVATE rotorbench_batch)
-  target_compile_definitions(_rotorbench PRIVATE ROTORBENCH_HAVE_BATCH=1)
-endif()
+                                          rotorbench_batch Threads::Threads)
 set_target_properties(_rotorbench PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${_rb_pkg_dir}")
 
 set(_rb_py_files rotorbench/__init__.py rotorbench/distributed.py)

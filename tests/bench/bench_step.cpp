@@ -8,6 +8,7 @@
 #include <cmath>
 #include <vector>
 
+#include "rotorbench/batch/batch_sim.hpp"
 #include "rotorbench/io/vehicle_file.hpp"
 #include "rotorbench/physics/integrators.hpp"
 #include "rotorbench/physics/motor.hpp"
@@ -96,6 +97,64 @@ void BM_RollDoubletRun(benchmark::State& st) {
 }
 }  // namespace
 
+// Batched RK4 (batch/batch_sim.hpp): n vehicles of one preset, masses spread by 1 % steps so that
+// every lane has its own constants, 100 steps per call at their hover trims. The counter
+// vehicle_step is the time per vehicle-step (an inverted rate: its minimum over repetitions is
+// the fastest one), beside BM_Rk4StepNominal's time per scalar step in the same run.
+void batchBench(benchmark::State& st, const char* preset, double dt, int n, int threads, rb::batch::Isa isa) {
+  if (!rb::batch::cpuRuns(isa)) {
+    st.SkipWithError("this CPU does not run the kernel");
+    return;
+  }
+  const Vehicle v0 = loadVehicle(preset);
+  std::vector<Vehicle> vs;
+  for (int i = 0; i < n; ++i) {
+    Vehicle v = v0;
+    v.mass_kg *= 1.0 + 0.001 * (i % 100);
+    vs.push_back(v);
+  }
+  rb::batch::BatchOptions o;
+  o.dt_s = dt;
+  o.threads = threads;
+  o.auto_isa = false;
+  o.isa = isa;
+  rb::batch::BatchSim b;
+  if (!b.init(vs, o).empty() || b.vectorisedCount() != n) st.SkipWithError("init");
+  std::vector<double> u(static_cast<std::size_t>(n) * 4);
+  for (int i = 0; i < n; ++i)
+    for (int r = 0; r < 4; ++r) u[static_cast<std::size_t>(i) * 4 + static_cast<std::size_t>(r)] = b.trimInputs(i)[r];
+  std::vector<State> x0;
+  for (int i = 0; i < n; ++i) x0.push_back(b.stateOf(i));
+  constexpr long kSteps = 100;
+  long calls = 0;
+  for (auto _ : st) {
+    if (++calls % 100 == 0)  // back to trim every 10^4 steps, as the scalar benchmark restarts
+      for (int i = 0; i < n; ++i) b.setStateOf(i, x0[static_cast<std::size_t>(i)]);
+    b.step(u.data(), 4, kSteps);
+    benchmark::DoNotOptimize(b.state());
+    benchmark::ClobberMemory();
+  }
+  st.counters["vehicle_step"] = benchmark::Counter(double(n) * kSteps, benchmark::Counter::kIsIterationInvariantRate |
+                                                                           benchmark::Counter::kInvert);
+}
+void BM_BatchRk4StepNominal_1024_1thread(benchmark::State& st) {
+  batchBench(st, "enroute_qc730", 1e-4, 1024, 1, rb::batch::bestIsa());
+}
+void BM_BatchRk4StepNominal_1024_1thread_Avx2(benchmark::State& st) {
+  batchBench(st, "enroute_qc730", 1e-4, 1024, 1, rb::batch::Isa::Avx2);
+}
+void BM_BatchRk4StepNominal_1024_1thread_Baseline(benchmark::State& st) {
+  batchBench(st, "enroute_qc730", 1e-4, 1024, 1, rb::batch::Isa::Baseline);
+}
+void BM_BatchRk4StepNominal_1024_2threads(benchmark::State& st) {
+  batchBench(st, "enroute_qc730", 1e-4, 1024, 2, rb::batch::bestIsa());
+}
+// RotorPy's batched mode is quoted at 1000 drones, RK4 at 100 Hz: the same here with a
+// first-order-lag vehicle (iris, tau 0.05 s, stable at dt = 0.01 s).
+void BM_BatchRk4Step100Hz_1000_1thread(benchmark::State& st) {
+  batchBench(st, "iris", 1e-2, 1000, 1, rb::batch::bestIsa());
+}
+
 // The machine is shared: a neighbour's load slows single runs by up to 2x. Five repetitions
 // report their median (the typical time) and their minimum (the least disturbed one, the best
 // estimate of the code's own cost); compare cases within one run, as ratios.
@@ -106,4 +165,9 @@ ROTORBENCH_BENCH(BM_Rk4StepNominal);
 ROTORBENCH_BENCH(BM_Rk4StepAllEffects);
 ROTORBENCH_BENCH(BM_EulerStepNominal);
 ROTORBENCH_BENCH(BM_RollDoubletRun)->Unit(benchmark::kMillisecond);
+ROTORBENCH_BENCH(BM_BatchRk4StepNominal_1024_1thread)->Unit(benchmark::kMicrosecond);
+ROTORBENCH_BENCH(BM_BatchRk4StepNominal_1024_1thread_Avx2)->Unit(benchmark::kMicrosecond);
+ROTORBENCH_BENCH(BM_BatchRk4StepNominal_1024_1thread_Baseline)->Unit(benchmark::kMicrosecond);
+ROTORBENCH_BENCH(BM_BatchRk4StepNominal_1024_2threads)->Unit(benchmark::kMicrosecond);
+ROTORBENCH_BENCH(BM_BatchRk4Step100Hz_1000_1thread)->Unit(benchmark::kMicrosecond);
 BENCHMARK_MAIN();

@@ -1,7 +1,7 @@
 # The Python module's pytest suite: one ctest test per file (Python.test_simulate, ...), run by
 # the interpreter the module was built for, importing it from the build tree.
 set(_rb_py_tests test_vehicle test_simulate test_logs test_identify test_diagnose test_errors test_distributed
-                 test_readme)
+                 test_readme test_batch)
 foreach(t IN LISTS _rb_py_tests)
   add_test(NAME Python.${t}
     COMMAND "${ROTORBENCH_PYTHON}" -m pytest -q -p no:cacheprovider "${CMAKE_CURRENT_SOURCE_DIR}/${t}.py")

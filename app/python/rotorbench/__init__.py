@@ -20,6 +20,7 @@ import numpy as np
 
 from . import _rotorbench as _rb
 from ._rotorbench import (  # noqa: F401  (re-exported API)
+    BatchSim,
     InputError,
     Vehicle,
     effect_names,
@@ -35,11 +36,8 @@ from ._rotorbench import (  # noqa: F401  (re-exported API)
     trim,
 )
 
-if getattr(_rb, "has_batch", False):
-    from ._rotorbench import BatchSim  # noqa: F401
-
 __all__ = [
-    "InputError", "Vehicle", "SimResult", "load_vehicle", "simulate", "read_log", "diagnose", "sweep",
+    "BatchSim", "InputError", "Vehicle", "SimResult", "load_vehicle", "simulate", "read_log", "diagnose", "sweep",
     "sweep_points", "trim", "list_presets", "presets_dir", "effect_names", "identify_thrust",
     "identify_throttle", "identify_step", "identify_step_from_times", "identify_bifilar",
     "identify_component_inertia", "identify_prop",

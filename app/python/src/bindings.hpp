@@ -46,8 +46,6 @@ void bindSim(py::module_& m);
 void bindLogs(py::module_& m);
 void bindDiagnose(py::module_& m);
 void bindIdentify(py::module_& m);
+void bindBatch(py::module_& m);  ///< batched stepping (core/batch)
 
 }  // namespace rbpy
-
-/// Batched stepping (core/batch, rotorbench::batch::BatchSim): defined in bind_batch.cpp.
-void bindBatch(pybind11::module_& m);

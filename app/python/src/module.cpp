@@ -11,13 +11,5 @@ PYBIND11_MODULE(_rotorbench, m) {
   rbpy::bindLogs(m);
   rbpy::bindDiagnose(m);
   rbpy::bindIdentify(m);
-#ifdef ROTORBENCH_HAVE_BATCH
-  bindBatch(m);
-#endif
-  m.attr("has_batch") =
-#ifdef ROTORBENCH_HAVE_BATCH
-      true;
-#else
-      false;
-#endif
+  rbpy::bindBatch(m);
 }

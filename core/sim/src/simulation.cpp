@@ -154,18 +154,61 @@ void Simulation::updateSensor() {
   gyro_meas_ += lpf_alpha_ * (delayed - gyro_meas_);
 }
 
+namespace {
+
+// The message is formatted only when a check fails: an ostringstream on every step (its locale
+// set-up) costs more than the step it checks.
+template <class... Parts>
+std::string formatted(const Parts&... parts) {
+  std::ostringstream os;
+  os.precision(4);
+  (os << ... << parts);
+  return os.str();
+}
+
+}  // namespace
+
+bool stateWithinLimits(const Model& model, const State& x, double t_s, double max_body_rate_rad_s, std::string* why) {
+  const Vehicle& v = model.vehicle();
+  if (x.omega_B().norm() > max_body_rate_rad_s) {
+    *why = formatted("body rate ", x.omega_B().norm(), " rad/s exceeds ", max_body_rate_rad_s, " rad/s at t = ", t_s,
+                     " s (tumbling: check inputs, inertia and dt)");
+    return false;
+  }
+  if (!v.effects.on(Effect::Gimbal) && x.p_W()[2] > 0.0) {
+    *why = formatted("hit the ground at t = ", t_s, " s, vertical speed ", x.v_W()[2], " m/s");
+    return false;
+  }
+  if (x.v_W().norm() > 300.0) {
+    *why = formatted("speed ", x.v_W().norm(), " m/s exceeds 300 m/s at t = ", t_s, " s");
+    return false;
+  }
+  for (int i = 0; i < v.n_rotors; ++i)
+    if (std::fabs(x.w()[i]) > v.prop.max_speed_rad_s) {
+      *why = formatted("rotor ", i + 1, " speed ", x.w()[i], " rad/s exceeds propeller.max_speed ", v.prop.max_speed_rad_s,
+                       " rad/s at t = ", t_s, " s");
+      return false;
+    }
+  return true;
+}
+
+bool inputsWithinRange(const Model& model, const RotorArray& u, double t_s, std::string* why) {
+  const Vehicle& v = model.vehicle();
+  double lo, hi;
+  model.inputRange(&lo, &hi);
+  for (int i = 0; i < v.n_rotors; ++i)
+    if (!std::isfinite(u[i]) || u[i] < lo || u[i] > hi) {
+      std::ostringstream os;
+      os << "motor " << i + 1 << " input " << u[i] << " (" << toString(v.motor.input) << ") is outside its range [" << lo
+         << ", " << hi << "] at t = " << t_s << " s";
+      *why = os.str();
+      return false;
+    }
+  return true;
+}
+
 bool Simulation::checkState() {
   const Vehicle& v = model_.vehicle();
-  // The message is formatted only when a check fails: an ostringstream on every step (its
-  // locale set-up) costs more than the step it checks.
-  const auto fail = [this](const auto&... parts) {
-    std::ostringstream os;
-    os.precision(4);
-    (os << ... << parts);
-    diverged_ = true;
-    reason_ = os.str();
-    return false;
-  };
   if (!x_.x.allFinite()) {
     Terms terms;
     State xd;
@@ -175,40 +218,23 @@ bool Simulation::checkState() {
     x_ = x_prev_;
     --steps_;
     t_ = steps_ * opt_.dt_s;
-    if (v.battery.enabled && !std::isfinite(terms.battery_V))
-      return fail("battery cannot deliver the demanded power at t = ", t_bad, " s (more than Voc^2 / 4 R_int)");
-    return fail("state became NaN/Inf at t = ", t_bad, " s");
+    diverged_ = true;
+    reason_ = v.battery.enabled && !std::isfinite(terms.battery_V)
+                  ? formatted("battery cannot deliver the demanded power at t = ", t_bad, " s (more than Voc^2 / 4 R_int)")
+                  : formatted("state became NaN/Inf at t = ", t_bad, " s");
+    return false;
   }
-  if (x_.omega_B().norm() > opt_.max_body_rate_rad_s)
-    return fail("body rate ", x_.omega_B().norm(), " rad/s exceeds ", opt_.max_body_rate_rad_s, " rad/s at t = ", t_,
-                " s (tumbling: check inputs, inertia and dt)");
-  if (!v.effects.on(Effect::Gimbal) && x_.p_W()[2] > 0.0)
-    return fail("hit the ground at t = ", t_, " s, vertical speed ", x_.v_W()[2], " m/s");
-  if (x_.v_W().norm() > 300.0) return fail("speed ", x_.v_W().norm(), " m/s exceeds 300 m/s at t = ", t_, " s");
-  for (int i = 0; i < v.n_rotors; ++i)
-    if (std::fabs(x_.w()[i]) > v.prop.max_speed_rad_s)
-      return fail("rotor ", i + 1, " speed ", x_.w()[i], " rad/s exceeds propeller.max_speed ", v.prop.max_speed_rad_s,
-                  " rad/s at t = ", t_, " s");
-  return true;
+  if (stateWithinLimits(model_, x_, t_, opt_.max_body_rate_rad_s, &reason_)) return true;
+  diverged_ = true;
+  return false;
 }
 
 bool Simulation::step() {
   if (finished_ || diverged_) return false;
   // Input limits are checked, not clamped: an input outside the motor's range stops the run.
-  const Vehicle& v = model_.vehicle();
-  double lo, hi;
-  model_.inputRange(&lo, &hi);
-  for (int i = 0; i < v.n_rotors; ++i) {
-    const double u = u_.u[i];
-    const InputKind k = v.motor.input;
-    if (!std::isfinite(u) || u < lo || u > hi) {
-      std::ostringstream os;
-      os << "motor " << i + 1 << " input " << u << " (" << toString(k) << ") is outside its range [" << lo << ", "
-         << hi << "] at t = " << t_ << " s";
-      diverged_ = true;
-      reason_ = os.str();
-      return false;
-    }
+  if (!inputsWithinRange(model_, u_.u, t_, &reason_)) {
+    diverged_ = true;
+    return false;
   }
   x_prev_ = x_;
   integrate(opt_.integrator, model_, &x_, u_, opt_.dt_s, &dp_);

@@ -26,6 +26,14 @@ struct RunOptions {
 /// setpoints through the PID cascade (the GUI's manual and assisted modes).
 enum class InputMode { Maneuver, Manual, Assisted };
 
+/// Simulation's limits on a finite state after a step: |omega_B| <= max_body_rate, above the ground
+/// (z_W <= 0, unless on the gimbal), |v_W| <= 300 m/s, every |w_i| <= propeller.max_speed.
+/// Returns false with *why = one line naming the value, the limit and t_s.
+bool stateWithinLimits(const Model& model, const State& x, double t_s, double max_body_rate_rad_s, std::string* why);
+/// Every rotor's input finite and inside Model::inputRange; false with *why naming motor, value,
+/// range and t_s. Inputs are checked, never clamped.
+bool inputsWithinRange(const Model& model, const RotorArray& u, double t_s, std::string* why);
+
 class Simulation {
  public:
   /// Trim at the maneuver's condition and start there. Returns "" or why it cannot start.
