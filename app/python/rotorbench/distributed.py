@@ -41,9 +41,9 @@ def sweep(client, vehicle, maneuver, grid, chunk_size=None, **sim_kw):
         return []
     size = int(chunk_size or default_chunk_size(len(points), _n_workers(client)))
     chunks = [points[i:i + size] for i in range(0, len(points), size)]
-    # The vehicle is scattered once rather than pickled into every task.
-    [v_future] = client.scatter([v], broadcast=True)
-    futures = [client.submit(_sweep_chunk, v_future, maneuver, c, sim_kw, pure=False) for c in chunks]
+    # A Vehicle pickles as what it was loaded from (a few names), so it travels with each task:
+    # no scatter, which would also fail on a cluster whose workers have not connected yet.
+    futures = [client.submit(_sweep_chunk, v, maneuver, c, sim_kw, pure=False) for c in chunks]
     out = []
     for part in client.gather(futures):
         out.extend(part)
