@@ -2,6 +2,7 @@
 // reason and keeps the log; integrators agree.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 
 #include "rotorbench/io/vehicle_file.hpp"
@@ -163,4 +164,33 @@ TEST(Sim, ManualInputsOnTheLeftRollRightAndAssistedModeTracksASetpoint) {
   EXPECT_NEAR(quatToEuler321(sim.state().q_WB())[0], sp.euler_rad[0], 0.01);
   sim.useManeuverInputs();
   EXPECT_EQ(sim.inputMode(), InputMode::Maneuver);
+}
+
+TEST(Sim, TheLimitChecksNameValueLimitAndTime) {
+  // stateWithinLimits and inputsWithinRange on literal states and inputs (BatchSim uses them too).
+  Model m;
+  ASSERT_EQ(m.init(loadVehicle("crazyflie21_brushed")), "");
+  State x = State::atRest(Eigen::Vector3d(0.0, 0.0, -1.0), 100.0);
+  std::string why;
+  EXPECT_TRUE(stateWithinLimits(m, x, 1.5, 200.0, &why));
+  EXPECT_EQ(why, "");
+  x.omega_B() = Eigen::Vector3d(0.0, 150.0, 200.0);  // |omega| = 250 rad/s
+  EXPECT_FALSE(stateWithinLimits(m, x, 1.5, 200.0, &why));
+  EXPECT_EQ(why.rfind("body rate 250 rad/s exceeds 200 rad/s at t = 1.5 s", 0), 0u) << why;
+  x.omega_B().setZero();
+  x.p_W()[2] = 0.01;
+  x.v_W()[2] = 2.0;
+  EXPECT_FALSE(stateWithinLimits(m, x, 2.0, 200.0, &why));
+  EXPECT_EQ(why, "hit the ground at t = 2 s, vertical speed 2 m/s");
+  x.p_W()[2] = -1.0;
+  x.w()[2] = 1.01 * m.vehicle().prop.max_speed_rad_s;
+  EXPECT_FALSE(stateWithinLimits(m, x, 0.25, 200.0, &why));
+  EXPECT_EQ(why.rfind("rotor 3 speed ", 0), 0u) << why;
+  RotorArray u = RotorArray::Constant(500.0);
+  EXPECT_TRUE(inputsWithinRange(m, u, 0.0, &why));
+  u[1] = -1.0;
+  EXPECT_FALSE(inputsWithinRange(m, u, 0.5, &why));
+  EXPECT_EQ(why.rfind("motor 2 input -1 (speed) is outside its range [0, ", 0), 0u) << why;
+  u[1] = std::nan("");
+  EXPECT_FALSE(inputsWithinRange(m, u, 0.5, &why));
 }
