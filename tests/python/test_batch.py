@@ -84,6 +84,12 @@ def test_bad_inputs_are_refused_with_one_line():
         rb.BatchSim([rb.load_vehicle("iris")], dt=0.0)
 
 
+def test_preset_names_stand_for_vehicles():
+    b = rb.BatchSim(["iris", rb.load_vehicle("iris")], dt=1e-3, threads=1)
+    b.step(b.trim_inputs, 10)
+    np.testing.assert_array_equal(b.state[0], b.state[1])
+
+
 def test_vehicles_outside_the_kernel_say_why():
     b = rb.BatchSim([rb.load_vehicle("iris", effects={"body_drag": True})] + [rb.load_vehicle("iris")] * 3)
     assert b.vectorised_count == 0

@@ -20,7 +20,6 @@ import numpy as np
 
 from . import _rotorbench as _rb
 from ._rotorbench import (  # noqa: F401  (re-exported API)
-    BatchSim,
     InputError,
     Vehicle,
     effect_names,
@@ -97,6 +96,18 @@ def load_vehicle(name_or_path, set=None, effects=None, fragments=None):
 
 def _vehicle(v):
     return v if isinstance(v, Vehicle) else load_vehicle(v)
+
+
+class BatchSim(_rb.BatchSim):
+    """N vehicles (Vehicle objects or preset names) stepped together by fixed RK4 steps in C++
+    (core/batch): BatchSim(vehicles, dt=1e-4, threads=0, isa="auto", max_body_rate=200.0,
+    altitude=10.0). Every vehicle starts at its own hover trim at `altitude` m; step(inputs,
+    n_steps) holds an (N, n_inputs) array for n_steps steps without the GIL; `state` and its
+    blocks (p_W, v_W, q_WB, omega_B, w) are views of the C++ storage. See app/python/README.md."""
+
+    def __init__(self, vehicles, dt=1e-4, threads=0, isa="auto", max_body_rate=200.0, altitude=10.0):
+        super().__init__([_vehicle(v) for v in vehicles], float(dt), int(threads), str(isa), float(max_body_rate),
+                         float(altitude))
 
 
 @dataclass
