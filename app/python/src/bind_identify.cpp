@@ -117,7 +117,7 @@ void bindIdentify(py::module_& m) {
         const rb::ident::StandOptions o = standOptions(files, columns, diameter_m, rho, min_speed);
         return run([&] { return rb::ident::identifyThrust(o); });
       },
-      py::arg("files"), py::arg("columns") = py::dict(), py::arg("diameter_m") = 0.0, py::arg("rho") = 1.225,
+      py::arg("files"), py::arg("columns") = py::dict(), py::arg("diameter_m") = 0.0, py::arg("rho") = rb::kAirDensity_kg_m3,
       py::arg("min_speed_rad_s") = 0.0, (std::string("kT (and kQ, CT, CQ) from thrust-stand data. ") + stand_doc).c_str());
   m.def(
       "identify_throttle",
@@ -125,7 +125,7 @@ void bindIdentify(py::module_& m) {
         const rb::ident::StandOptions o = standOptions(files, columns, diameter_m, rho, min_speed);
         return run([&] { return rb::ident::identifyThrottle(o); });
       },
-      py::arg("files"), py::arg("columns") = py::dict(), py::arg("diameter_m") = 0.0, py::arg("rho") = 1.225,
+      py::arg("files"), py::arg("columns") = py::dict(), py::arg("diameter_m") = 0.0, py::arg("rho") = rb::kAirDensity_kg_m3,
       py::arg("min_speed_rad_s") = 0.0,
       (std::string("Throttle-to-speed map and thrust against command (and voltage). ") + stand_doc).c_str());
   m.def(
@@ -173,7 +173,7 @@ void bindIdentify(py::module_& m) {
         return run([&] { return rb::ident::identifyProp(o); });
       },
       py::arg("db"), py::arg("name") = "", py::arg("diameter_in") = 0.0, py::arg("pitch_in") = 0.0, py::arg("rpm") = 0.0,
-      py::arg("rho") = 1.225, "Static kT, kQ and CT(J) of a UIUC-database propeller against the climb-inflow effect.");
+      py::arg("rho") = rb::kAirDensity_kg_m3, "Static kT, kQ and CT(J) of a UIUC-database propeller against the climb-inflow effect.");
 }
 
 }  // namespace rbpy

@@ -4,9 +4,7 @@
 
 #include "bindings.hpp"
 
-#include <array>
 #include <cmath>
-#include <functional>
 #include <stdexcept>
 
 #include "rotorbench/io/input_error.hpp"
@@ -16,25 +14,15 @@ namespace rbpy {
 
 namespace {
 
-/// Log CSV v1 columns in memory: the names and order of LogCsvWriter::open, every value a double.
+/// Log CSV v1 columns in memory: the names and order of LogCsvWriter (rb::logCsvColumns), every
+/// value a double.
 class ColumnLog {
  public:
   void open(int n, rb::InputKind input, bool closed_loop, long expected_rows) {
     n_ = n;
     with_u_ = input != rb::InputKind::Thrust;  // thrust commands are the T columns themselves
     closed_loop_ = closed_loop;
-    names_ = {"t"};
-    const auto numbered = [&](const std::string& prefix) {
-      for (int i = 1; i <= n; ++i) names_.push_back(prefix + std::to_string(i));
-    };
-    if (with_u_) numbered(rb::inputColumnPrefix(input));
-    numbered("w");
-    numbered("T");
-    for (const char* c : {"qw", "qx", "qy", "qz", "phi", "theta", "psi", "p", "q", "r", "x", "y", "z", "vx", "vy",
-                          "vz", "ax", "ay", "az", "vbat"})
-      names_.push_back(c);
-    if (closed_loop)
-      for (const char* c : {"phi_sp", "theta_sp", "psi_sp", "p_sp", "q_sp", "r_sp"}) names_.push_back(c);
+    names_ = rb::logCsvColumns(n, input, closed_loop);
     cols_.assign(names_.size(), {});
     for (std::vector<double>& c : cols_) c.reserve(static_cast<std::size_t>(std::max(0L, expected_rows)));
   }
@@ -84,39 +72,9 @@ rb::RunOptions runOptions(double dt, const std::string& integrator, double durat
   return r;
 }
 
-/// Runs `sim` to its end through rb::runSimulation (so the summary is the CLI's) and keeps the
-/// rows runSimulation logs in `log`. runSimulation samples the state right after step s when
-/// s is a multiple of `every`; nothing changes the simulation between that and the next
-/// before_step, which therefore samples the same row. `feed` (may be empty) then sets the inputs
-/// for the next step, as a replay does.
-rb::RunSummary runKeepingRows(rb::Simulation* sim, ColumnLog* log, const std::function<void()>& feed) {
-  const rb::RunOptions& o = sim->options();
-  const long every = std::max<long>(1, std::lround(1.0 / (o.log_rate_Hz * o.dt_s)));
-  const rb::RunSummary s = rb::runSimulation(sim, nullptr, [&] {
-    if (sim->steps() % every == 0) log->add(sim->sample());
-    if (feed) feed();
-  });
-  log->add(sim->sample());  // runSimulation's last row: the final (or last good) state
-  return s;
-}
-
-/// The zero-order hold of rb::runReplay: the row whose time (relative to the first) has been
-/// reached feeds the inputs, through Simulation::setManualInputs.
-std::function<void()> replayFeed(rb::Simulation* sim, const rb::LogData& log, int n, std::size_t* k, bool* first) {
-  const std::string fam = rb::inputColumnPrefix(sim->model().vehicle().motor.input);
-  std::array<const std::vector<double>*, rb::kMaxRotors> cols{};
-  for (int i = 0; i < n; ++i) cols[static_cast<std::size_t>(i)] = &log.col(fam + std::to_string(i + 1));
-  const std::vector<double>* t = &log.col("t");
-  return [sim, t, cols, n, k, first] {
-    const double tl = t->front() + sim->time();
-    bool moved = *first;
-    while (*k + 1 < t->size() && (*t)[*k + 1] <= tl + 1e-12) ++*k, moved = true;
-    if (!moved) return;
-    *first = false;
-    rb::RotorArray u = rb::RotorArray::Zero();
-    for (int i = 0; i < n; ++i) u[i] = (*cols[static_cast<std::size_t>(i)])[*k];
-    sim->setManualInputs(u);
-  };
+/// The sink that keeps a run's rows in `log`.
+rb::LogSink keepIn(ColumnLog* log) {
+  return [log](const rb::LogRow& row) { log->add(row); };
 }
 
 struct RunOut {
@@ -199,7 +157,7 @@ py::dict simulateManeuver(const PyVehicle& pv, const std::string& maneuver, doub
     const bool closed = m.mode == rb::ManeuverMode::ClosedLoop;
     const double span = r.o.duration_s > 0.0 ? r.o.duration_s : m.duration_s;
     r.log.open(pv.v.n_rotors, pv.v.motor.input, closed, static_cast<long>(span * log_rate) + 2);
-    r.s = runKeepingRows(&sim, &r.log, {});
+    r.s = rb::runSimulationRows(&sim, keepIn(&r.log));
     r.trim = sim.trimResult();
     r.maneuver = m.name;
     r.mode = closed ? "closed_loop" : "open_loop";
@@ -246,9 +204,7 @@ py::dict simulateInputs(const PyVehicle& pv, py::array_t<double, py::array::c_st
     const std::string err = rb::startReplay(&sim, pv.v, log, r.o);
     if (!err.empty()) throw std::invalid_argument(err);
     r.log.open(n, pv.v.motor.input, false, static_cast<long>((tv.back() - tv.front()) * log_rate) + 2);
-    std::size_t k = 0;
-    bool first = true;
-    r.s = runKeepingRows(&sim, &r.log, replayFeed(&sim, log, n, &k, &first));
+    r.s = rb::runReplayRows(&sim, log, keepIn(&r.log));
     r.trim = sim.trimResult();
     r.maneuver = "inputs";
     r.mode = "inputs";

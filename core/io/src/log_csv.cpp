@@ -33,17 +33,7 @@ void writeLogCsvHeader(std::FILE* f, const std::vector<std::pair<std::string, st
 
 LogCsvWriter::~LogCsvWriter() { close(); }
 
-std::string LogCsvWriter::open(const std::string& path, const std::vector<std::pair<std::string, std::string>>& meta,
-                               int n, InputKind input, bool closed_loop) {
-  close();
-  f_ = std::fopen(path.c_str(), "w");
-  if (!f_) return path + ": cannot write (" + std::strerror(errno) + ")";
-  // Our own buffer, larger than the rows between two flushes, so stdio never writes half a row.
-  buf_.assign(std::size_t(1) << 21, '\0');
-  std::setvbuf(f_, buf_.data(), _IOFBF, buf_.size());
-  n_ = n;
-  input_ = input;
-  closed_loop_ = closed_loop;
+std::vector<std::string> logCsvColumns(int n, InputKind input, bool closed_loop) {
   std::vector<std::string> columns{"t"};
   const auto numbered = [&](const std::string& prefix) {
     for (int i = 1; i <= n; ++i) columns.push_back(prefix + std::to_string(i));
@@ -56,6 +46,21 @@ std::string LogCsvWriter::open(const std::string& path, const std::vector<std::p
     columns.push_back(c);
   if (closed_loop)
     for (const char* c : {"phi_sp", "theta_sp", "psi_sp", "p_sp", "q_sp", "r_sp"}) columns.push_back(c);
+  return columns;
+}
+
+std::string LogCsvWriter::open(const std::string& path, const std::vector<std::pair<std::string, std::string>>& meta,
+                               int n, InputKind input, bool closed_loop) {
+  close();
+  f_ = std::fopen(path.c_str(), "w");
+  if (!f_) return path + ": cannot write (" + std::strerror(errno) + ")";
+  // Our own buffer, larger than the rows between two flushes, so stdio never writes half a row.
+  buf_.assign(std::size_t(1) << 21, '\0');
+  std::setvbuf(f_, buf_.data(), _IOFBF, buf_.size());
+  n_ = n;
+  input_ = input;
+  closed_loop_ = closed_loop;
+  const std::vector<std::string> columns = logCsvColumns(n, input, closed_loop);
   writeLogCsvHeader(f_, meta, columns);
   std::fflush(f_);
   return "";

@@ -305,6 +305,14 @@ std::vector<ChannelMetrics> maneuverMetrics(const Maneuver& man, const std::vect
 }
 
 RunSummary runSimulation(Simulation* sim, LogCsvWriter* log, const std::function<void()>& before_step) {
+  LogSink sink;
+  if (log) sink = [log](const LogRow& r) { log->write(r); };
+  const RunSummary s = runSimulationRows(sim, sink, before_step);
+  if (log) log->flush();
+  return s;
+}
+
+RunSummary runSimulationRows(Simulation* sim, const LogSink& sink, const std::function<void()>& before_step) {
   RunSummary s;
   const Vehicle& v = sim->model().vehicle();
   const long every = std::max<long>(1, std::lround(1.0 / (sim->options().log_rate_Hz * sim->options().dt_s)));
@@ -317,7 +325,7 @@ RunSummary runSimulation(Simulation* sim, LogCsvWriter* log, const std::function
   s.w_min_rad_s = 1e300;
   s.w_max_rad_s = -1e300;
   const auto record = [&](const LogRow& r) {
-    if (log) log->write(r);
+    if (sink) sink(r);
     ++s.rows;
     for (int a = 0; a < 3; ++a) {
       s.peak_euler_rad[a] = std::fmax(s.peak_euler_rad[a], std::fabs(r.euler_rad[a]));
@@ -340,7 +348,6 @@ RunSummary runSimulation(Simulation* sim, LogCsvWriter* log, const std::function
     if (sim->steps() % every == 0) record(sim->sample());
   }
   record(sim->sample());  // the final state (end of run or last good state) is always logged
-  if (log) log->flush();
   s.diverged = sim->diverged();
   s.reason = sim->reason();
   s.t_end_s = sim->time();
@@ -416,6 +423,14 @@ std::string startReplay(Simulation* sim, const Vehicle& v, const LogData& log, c
 }
 
 RunSummary runReplay(Simulation* sim, const LogData& log, LogCsvWriter* out) {
+  LogSink sink;
+  if (out) sink = [out](const LogRow& r) { out->write(r); };
+  const RunSummary s = runReplayRows(sim, log, sink);
+  if (out) out->flush();
+  return s;
+}
+
+RunSummary runReplayRows(Simulation* sim, const LogData& log, const LogSink& sink) {
   const std::string fam = std::string(inputColumnPrefix(sim->model().vehicle().motor.input));
   const int n = sim->model().nRotors();
   std::array<const std::vector<double>*, kMaxRotors> cols{};
@@ -424,7 +439,7 @@ RunSummary runReplay(Simulation* sim, const LogData& log, LogCsvWriter* out) {
   std::size_t k = 0;
   bool first = true;
   RotorArray u = RotorArray::Zero();
-  return runSimulation(sim, out, [&] {
+  return runSimulationRows(sim, sink, [&] {
     // Zero-order hold: the row whose time has been reached (log time relative to its first row).
     const double tl = t.front() + sim->time();
     bool moved = first;

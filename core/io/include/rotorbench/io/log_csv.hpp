@@ -41,6 +41,10 @@ struct LogRow {
 void writeLogCsvHeader(std::FILE* f, const std::vector<std::pair<std::string, std::string>>& meta,
                        const std::vector<std::string>& columns);
 
+/// The columns LogCsvWriter writes, in order, for n rotors, an input kind (no input columns for
+/// thrust commands: they are the T columns) and with or without the closed-loop setpoints.
+std::vector<std::string> logCsvColumns(int n_rotors, InputKind input, bool closed_loop);
+
 class LogCsvWriter {
  public:
   ~LogCsvWriter();

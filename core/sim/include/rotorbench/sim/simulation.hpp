@@ -135,6 +135,11 @@ std::vector<ChannelMetrics> maneuverMetrics(const Maneuver& m, const std::vector
 /// Run to the end, writing every log sample to `log` (may be null) and flushing it on stop.
 /// `before_step` (may be empty) runs before every step, e.g. to feed a replayed log's inputs.
 RunSummary runSimulation(Simulation* sim, LogCsvWriter* log, const std::function<void()>& before_step = {});
+/// Receives every row a run logs.
+using LogSink = std::function<void(const LogRow&)>;
+/// runSimulation with the logged rows handed to `sink` (may be empty) instead of a file: the same
+/// rows, the same summary (the Python module keeps them in memory).
+RunSummary runSimulationRows(Simulation* sim, const LogSink& sink, const std::function<void()>& before_step = {});
 
 /// Open-loop replay of a log (`rotorbench run --replay`, the GUI's replay): start `sim` at hover
 /// trim on v for the log's duration, overwrite the state with what the log's first row holds
@@ -148,5 +153,7 @@ std::string startReplay(Simulation* sim, const Vehicle& v, const LogData& log, c
 LogData inputSpan(const LogData& log, InputKind k, int n_rotors, std::size_t* dropped);
 /// Run a replay started by startReplay to its end (or its divergence), logging as runSimulation.
 RunSummary runReplay(Simulation* sim, const LogData& log, LogCsvWriter* out);
+/// runReplay with the logged rows handed to `sink` (may be empty).
+RunSummary runReplayRows(Simulation* sim, const LogData& log, const LogSink& sink);
 
 }  // namespace rb
