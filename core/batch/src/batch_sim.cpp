@@ -122,9 +122,12 @@ std::string BatchSim::init(const std::vector<Vehicle>& vehicles, const BatchOpti
     k_ = std::max(k_, v.n_rotors);
     scalar_why_[static_cast<std::size_t>(i)] = scalarWhy(m);
   }
-  // Padding lanes past the last vehicle repeat vehicle 0, so that they compute finite numbers.
+  // Padding lanes past the last vehicle repeat the last block's first vehicle (state, inputs and
+  // constants), so that they compute finite numbers; they are never stepped.
+  const std::size_t pad_src = stride_ - L;
   for (std::size_t l = static_cast<std::size_t>(n_); l < stride_; ++l)
-    for (int j = 0; j < State::kDim; ++j) x_[static_cast<std::size_t>(j) * stride_ + l] = x_[static_cast<std::size_t>(j) * stride_];
+    for (int j = 0; j < State::kDim; ++j)
+      x_[static_cast<std::size_t>(j) * stride_ + l] = x_[static_cast<std::size_t>(j) * stride_ + pad_src];
   blocks_.assign(stride_ / L, Block());
   vectorised_ = 0;
   items_.clear();
@@ -192,7 +195,8 @@ int BatchSim::step(const double* u, std::size_t row_stride, long n_steps) {
     for (int r = 0; r < 4; ++r) u_soa_[static_cast<std::size_t>(r) * stride_ + static_cast<std::size_t>(i)] = ui[r];
   }
   for (std::size_t l = static_cast<std::size_t>(n_); l < stride_; ++l)
-    for (int r = 0; r < 4; ++r) u_soa_[static_cast<std::size_t>(r) * stride_ + l] = u_soa_[static_cast<std::size_t>(r) * stride_];
+    for (int r = 0; r < 4; ++r)
+      u_soa_[static_cast<std::size_t>(r) * stride_ + l] = u_soa_[static_cast<std::size_t>(r) * stride_ + stride_ - L];
   if (n_steps == 0) return done(0);
   for (int& d : diverged_now_) d = 0;
   if (!workers_.empty()) {
@@ -304,9 +308,8 @@ void BatchSim::stepScalar(int worker, int i, long n_steps) {
     }
     ++steps;
     if (!stateWithinLimits(m, x, double(steps) * o_.dt_s, o_.max_body_rate_rad_s, &why)) {
-      setStateOf(i, x);
-      reason_[static_cast<std::size_t>(i)] = why;
-      ++diverged_now_[static_cast<std::size_t>(worker)];
+      setStateOf(i, x);  // kept, as Simulation keeps it for its message
+      stopped(worker, i, false);
       return;
     }
   }

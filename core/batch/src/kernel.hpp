@@ -11,8 +11,9 @@ namespace rb::batch {
 
 inline constexpr int L = kBlockLanes;
 
-/// Why a lane stopped (the checks of Simulation::checkState, in its order).
-enum class Fail : int { None = 0, NotFinite, BodyRate, Ground, Speed, RotorSpeed };
+/// Why a lane stopped: a non-finite state, or one of Simulation's limits (which one and by how
+/// much, stateWithinLimits tells from the state kept).
+enum class Fail : int { None = 0, NotFinite, Limit };
 
 /// A block's constants, resolved from each lane's Model as Model::init resolves them (the
 /// kernel divides nothing it can read). Every array is one value per lane; [4][L]: per rotor.

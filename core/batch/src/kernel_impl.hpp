@@ -231,7 +231,7 @@ void run(KernelArgs& a, int o) {
         if (bad[l] == 0) continue;
         bool finite = true;
         for (int j = 0; j < 17; ++j) finite = finite && __builtin_isfinite((*at(Xn, j))[l]);
-        a.fail[o + l] = finite ? Fail::BodyRate : Fail::NotFinite;  // which limit: the caller tells
+        a.fail[o + l] = finite ? Fail::Limit : Fail::NotFinite;
         a.fail_step[o + l] = finite ? n + 1 : n;
         if (!finite)
           for (int j = 0; j < 17; ++j) (*at(Xn, j))[l] = (*at(X, j))[l];
