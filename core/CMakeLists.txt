@@ -2,7 +2,7 @@
 # module's headers are visible only to the modules that link it:
 #
 #   physics   <- io <- sim      <- batch
-#                 ^ <- logs     <- diagnose <- verify
+#                 ^ <- logs     <- diagnose <- verify      (diagnose also uses batch)
 #                 ^ <- identify              (verify also uses sim and truth)
 #   truth  (links only Eigen: shares no code with the engine)
 #
@@ -58,7 +58,7 @@ rotorbench_module(identify
 rotorbench_module(diagnose
   SOURCES channel.cpp candidates.cpp fit.cpp metrics.cpp scoring.cpp replay.cpp report.cpp report_json.cpp context.cpp evaluate.cpp diagnose.cpp
   PUBLIC rotorbench_logs
-  PRIVATE Ceres::ceres)
+  PRIVATE rotorbench_batch Ceres::ceres)
 
 # The independent truth generator: its own rigid body, blade-element rotors, DC motors, controller
 # and sensors. It links only Eigen, so that it cannot reuse the engine it is there to check.

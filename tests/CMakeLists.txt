@@ -58,7 +58,7 @@ if(ROTORBENCH_BUILD_BENCHMARKS)
   add_executable(rotorbench_bench bench/bench_step.cpp bench/bench_logs.cpp)
   target_include_directories(rotorbench_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(rotorbench_bench PRIVATE ROTORBENCH_DATA_DIR="${ROTORBENCH_DATA_DIR}")
-  target_link_libraries(rotorbench_bench PRIVATE rotorbench_sim rotorbench_batch rotorbench_logs benchmark::benchmark)
+  target_link_libraries(rotorbench_bench PRIVATE rotorbench_sim rotorbench_batch rotorbench_logs rotorbench_diagnose benchmark::benchmark)
 endif()
 
 # GUI tests: need rotorbench_ui; the screenshot and scripted tests run under xvfb-run.

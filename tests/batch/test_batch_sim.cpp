@@ -281,3 +281,110 @@ TEST(BatchSim, TheStateIsStructureOfArraysWithTheStrideItReports) {
   EXPECT_EQ(b.state()[(State::kP + 2) * b.stride() + 7], -30.0);
   EXPECT_EQ(b.state()[State::kQ * b.stride() + 7], 1.0);  // level: q_WB = (1, 0, 0, 0)
 }
+
+// stepEach: one RK4 step per vehicle, each of its own size and from its own time, with held
+// inputs or with the rotor speeds imposed on a line, equals rb::integrate or
+// rk4StepImposedSpeeds of that size on each vehicle bit for bit, on every kernel variant this
+// CPU runs; a vehicle given no step stays bit for bit, and one driven to a non-finite state
+// stops with a reason while the others go on.
+TEST(BatchSim, StepEachEqualsEachVehiclesOwnScalarStep) {
+  for (const bool imposed : {false, true})
+    for (const Isa isa : {Isa::Baseline, Isa::Avx2, Isa::Avx512}) {
+      if (!cpuRuns(isa)) continue;
+      std::mt19937 rng(11);
+      std::vector<Vehicle> vs;
+      for (int i = 0; i < 19; ++i) {
+        Vehicle v = perturbed("crazyflie21_brushed", &rng, i % 2 == 1);
+        if (imposed) {
+          v.motor.model = MotorModel::FirstOrder;
+          v.motor.input = InputKind::Speed;
+          v.motor.tau_up_s = v.motor.tau_down_s = 1.0;
+        }
+        vs.push_back(v);
+      }
+      BatchOptions o;
+      o.auto_isa = false;
+      o.isa = isa;
+      o.threads = 2;
+      BatchSim b;
+      ASSERT_EQ(b.init(vs, o), "");
+      ASSERT_EQ(b.vectorisedCount(), 19) << b.scalarReason(0);
+      const std::string what = std::string(imposed ? "imposed" : "held") + " " + toString(isa);
+      std::uniform_real_distribution<double> s(0.9, 1.1);
+      const int n = b.size();
+      std::vector<double> t(n), h(n);
+      std::vector<SpeedLine> lines(static_cast<std::size_t>(n));
+      EachStep e;
+      e.t_s = t.data();
+      e.h_s = h.data();
+      std::vector<double> u;
+      if (imposed) e.lines = lines.data();
+      const int stay = 5, blow = 12;
+      for (int call = 0; call < 20; ++call) {
+        u = inputsNearTrim(b, &rng, 0.05);
+        if (!imposed) u[static_cast<std::size_t>(blow * b.inputDim())] = 1e200;  // thrust overflows
+        e.u = u.data();
+        e.row_stride = static_cast<std::size_t>(b.inputDim());
+        std::vector<State> want;
+        for (int i = 0; i < n; ++i) {
+          t[i] = 0.01 * call + 1e-4 * i;
+          h[i] = i == stay ? 0.0 : 1e-3 * s(rng);
+          SpeedLine& l = lines[static_cast<std::size_t>(i)];
+          for (int r = 0; r < 4; ++r) {
+            l.w_a[r] = b.trimInputs(i)[r] * s(rng);
+            l.w_b[r] = b.trimInputs(i)[r] * s(rng);
+          }
+          l.t_a_s = t[i] - 2e-3;
+          l.span_s = 5e-3;
+          l.offset_s = 1e-3;
+          l.tau_s = 1.0;
+          State x = b.stateOf(i);
+          if (h[i] > 0.0) {
+            Input in;
+            for (int r = 0; r < 4; ++r) in.u[r] = u[static_cast<std::size_t>(i * b.inputDim() + r)];
+            if (imposed) rk4StepImposedSpeeds(b.model(i), l, &x, t[i], h[i]);
+            else integrate(IntegratorKind::Rk4, b.model(i), &x, in, h[i]);
+          }
+          want.push_back(x);
+        }
+        const State before_blow = b.stateOf(blow);
+        const int stopped = b.stepEach(e);
+        EXPECT_EQ(stopped, !imposed && call == 0 ? 1 : 0) << what;
+        for (int i = 0; i < n; ++i) {
+          if (!imposed && i == blow) {
+            ASSERT_TRUE(b.diverged(i)) << what;
+            EXPECT_NE(b.reason(i).find("NaN/Inf"), std::string::npos) << b.reason(i);
+            EXPECT_EQ(maxAbsDiff(b.stateOf(i), before_blow), 0.0) << what << ": the last finite state is kept";
+            continue;
+          }
+          ASSERT_FALSE(b.diverged(i)) << what << " " << b.reason(i);
+          EXPECT_EQ(maxAbsDiff(b.stateOf(i), want[static_cast<std::size_t>(i)]), 0.0) << what << " vehicle " << i;
+        }
+      }
+      EXPECT_EQ(b.steps(stay), 0L);
+      EXPECT_EQ(b.steps(0), 20L);
+    }
+}
+
+// A batch of copies of one vehicle: the model is resolved once and every copy steps as that
+// vehicle does; without trim the state is zero until the caller sets it.
+TEST(BatchSim, CopiesOfOneVehicleStepAsThatVehicle) {
+  const Vehicle v = loadVehicle("crazyflie21_brushed");
+  BatchOptions o;
+  o.trim = false;
+  BatchSim b;
+  ASSERT_EQ(b.init(v, 11, o), "");
+  ASSERT_EQ(b.size(), 11);
+  EXPECT_EQ(b.stateOf(7).x.norm(), 0.0);
+  Model m;
+  ASSERT_EQ(m.init(v), "");
+  const TrimResult tr = trim(m, 0.0, 5.0);
+  ASSERT_TRUE(tr.ok);
+  for (int i = 0; i < b.size(); ++i) b.setStateOf(i, tr.state);
+  std::vector<double> u;
+  for (int i = 0; i < b.size(); ++i)
+    for (int r = 0; r < 4; ++r) u.push_back(tr.u[r] * (1.0 + 0.01 * (i % 3) * (r == 0 ? 1 : 0)));
+  ASSERT_EQ(b.step(u.data(), 4, 200), 0);
+  for (int i = 0; i < b.size(); ++i)
+    EXPECT_EQ(maxAbsDiff(b.stateOf(i), scalarRun(m, tr.state, u, i, 4, 200, o.dt_s)), 0.0) << "copy " << i;
+}

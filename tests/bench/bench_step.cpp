@@ -6,9 +6,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
+#include <string>
 #include <vector>
 
 #include "rotorbench/batch/batch_sim.hpp"
+#include "rotorbench/diagnose/replay.hpp"
+#include "rotorbench/io/log_import.hpp"
 #include "rotorbench/io/vehicle_file.hpp"
 #include "rotorbench/physics/integrators.hpp"
 #include "rotorbench/physics/motor.hpp"
@@ -155,6 +159,33 @@ void BM_BatchRk4Step100Hz_1000_1thread(benchmark::State& st) {
   batchBench(st, "iris", 1e-2, 1000, 1, rb::batch::bestIsa());
 }
 
+// The diagnosis's multiple-shooting replay (diagnose/replay.hpp) of a real Crazyflie flight,
+// driven by its measured rotor speeds: its 0.5 s windows as the vehicles of one batch, vectorised
+// or each through the scalar engine (the same bits). Time per replay of the whole log.
+void windowsBench(benchmark::State& st, bool vectorise) {
+  const std::string file = std::string(ROTORBENCH_DATA_DIR) + "/crazyflie/brushed_jana00.csv";
+  ImportedLog cf;
+  try {
+    cf = importLog(file, "crazyflie");
+  } catch (const std::exception& e) {
+    st.SkipWithError((std::string("needs ../shared/data: ") + e.what()).c_str());
+    return;
+  }
+  const Vehicle v = loadVehicle("crazyflie21_brushed");
+  rb::diag::OutputErrorOptions o;
+  o.vectorise = vectorise;
+  rb::diag::ReplayReport rep;
+  for (auto _ : st) {
+    const rb::diag::Prediction p = rb::diag::outputError(v, cf.log, o, &rep);
+    benchmark::DoNotOptimize(p.predicted.size());
+  }
+  st.counters["windows"] = rep.windows_run;
+  st.counters["vectorised"] = rep.windows_vectorised;
+  st.counters["rows"] = double(rep.rows);
+}
+void BM_OutputErrorWindows_Vectorised(benchmark::State& st) { windowsBench(st, true); }
+void BM_OutputErrorWindows_Scalar(benchmark::State& st) { windowsBench(st, false); }
+
 // The machine is shared: a neighbour's load slows single runs by up to 2x. Five repetitions
 // report their median (the typical time) and their minimum (the least disturbed one, the best
 // estimate of the code's own cost); compare cases within one run, as ratios.
@@ -170,4 +201,6 @@ ROTORBENCH_BENCH(BM_BatchRk4StepNominal_1024_1thread_Avx2)->Unit(benchmark::kMic
 ROTORBENCH_BENCH(BM_BatchRk4StepNominal_1024_1thread_Baseline)->Unit(benchmark::kMicrosecond);
 ROTORBENCH_BENCH(BM_BatchRk4StepNominal_1024_2threads)->Unit(benchmark::kMicrosecond);
 ROTORBENCH_BENCH(BM_BatchRk4Step100Hz_1000_1thread)->Unit(benchmark::kMicrosecond);
+ROTORBENCH_BENCH(BM_OutputErrorWindows_Vectorised)->Unit(benchmark::kMillisecond);
+ROTORBENCH_BENCH(BM_OutputErrorWindows_Scalar)->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();

@@ -9,7 +9,7 @@ cd "$(dirname "$0")/../.."
 build="${1:-build}"
 bench="$build/tests/rotorbench_bench"
 [ -x "$bench" ] || { echo "error: $bench not found: build with -DROTORBENCH_BUILD_BENCHMARKS=ON first" >&2; exit 1; }
-args=(--benchmark_filter='Step|Doublet|Ulog' --benchmark_enable_random_interleaving=true)
+args=(--benchmark_filter='Step|Doublet|Ulog|Windows' --benchmark_enable_random_interleaving=true)
 raw="$(mktemp)"
 trap 'rm -f "$raw"' EXIT
 "$bench" "${args[@]}" > "$raw" 2>/dev/null

@@ -650,3 +650,76 @@ TEST(DiagReplay, TimingSixtySecondsAt500Hz) {
   EXPECT_LE(compare(oe, "p").rmse, 1e-3 * compare(oe, "p").rms);
   EXPECT_LE(compare(oi, "p").rmse, 1e-6 * compare(oi, "p").rms);
 }
+
+namespace {
+
+// Bit-for-bit equality of two predictions: the same channels, rows, windows and values (NaN
+// where the other has NaN).
+void expectSameBits(const Prediction& a, const Prediction& b, const std::string& what) {
+  ASSERT_EQ(a.window, b.window) << what;
+  ASSERT_EQ(a.predicted.size(), b.predicted.size()) << what;
+  for (const auto& [c, pa] : a.predicted) {
+    const std::vector<double>& pb = b.predicted.at(c);
+    ASSERT_EQ(pa.size(), pb.size()) << what << " " << c.name();
+    std::size_t differ = 0, finite = 0;
+    for (std::size_t k = 0; k < pa.size(); ++k) {
+      finite += std::isfinite(pa[k]) ? 1 : 0;
+      if (std::isnan(pa[k]) ? !std::isnan(pb[k]) : pa[k] != pb[k]) ++differ;
+    }
+    EXPECT_EQ(differ, 0u) << what << " " << c.name() << ": rows that differ";
+    EXPECT_GT(finite, pa.size() / 2) << what << " " << c.name();
+  }
+}
+
+}  // namespace
+
+// The windows as vehicles of one batch, stepped by the vectorised kernel, give the bits of the
+// same windows through the scalar engine: both drives, a time offset (the speed line then
+// changes within a row), and log times with jitter (every window its own substep sizes).
+TEST(DiagReplay, BatchedWindowsEqualTheScalarWindowsBitForBit) {
+  for (const std::string& name : kVehicles) {
+    const rb::Vehicle v = rb::loadVehicle(name);
+    rb::LogData log = threeAxis(v);
+    std::vector<double>& t = log.data.at("t");
+    const double h = medianDt(log);
+    for (std::size_t k = 1; k + 1 < t.size(); ++k) t[k] += 0.3 * h * std::sin(1.7 * double(k));  // +-30 %, still increasing
+    for (const Drive d : {Drive::MeasuredSpeeds, Drive::Inputs})
+      for (const double offset : {0.0, 0.0031}) {
+        rb::diag::OutputErrorOptions o;
+        o.drive = d;
+        o.time_offset_s = offset;
+        o.dt_s = 0.7 * h;  // two substeps in some row intervals, one in others
+        rb::diag::ReplayReport rv, rs;
+        const Prediction pv = rb::diag::outputError(v, log, o, &rv);
+        o.vectorise = false;
+        const Prediction ps = rb::diag::outputError(v, log, o, &rs);
+        const std::string what = name + " " + rb::diag::toString(d) + " offset " + std::to_string(offset);
+        // The preset is on the kernel's lean path with both drives (speed-driven or its own motor).
+        EXPECT_EQ(rv.windows_vectorised, rv.windows_run) << what;
+        EXPECT_GE(rv.windows_run, 8) << what;
+        EXPECT_EQ(rs.windows_vectorised, 0) << what;
+        EXPECT_EQ(rv.windows_run, rs.windows_run) << what;
+        EXPECT_EQ(rv.samples_predicted, rs.samples_predicted) << what;
+        expectSameBits(pv, ps, what);
+      }
+  }
+}
+
+// A window that diverges in the batch is cut at the same row as in the scalar engine, and the
+// other windows are not affected.
+TEST(DiagReplay, ABatchedWindowThatDivergesIsCutWhereTheScalarOneIs) {
+  rb::Vehicle v = rb::loadVehicle("crazyflie21_brushed");
+  const rb::LogData log = threeAxis(v);
+  v.J_B_kg_m2 *= 0.004;  // the doublets' torques now spin it past 200 rad/s in some windows
+  rb::diag::OutputErrorOptions o;
+  rb::diag::ReplayReport rv, rs;
+  const Prediction pv = rb::diag::outputError(v, log, o, &rv);
+  o.vectorise = false;
+  const Prediction ps = rb::diag::outputError(v, log, o, &rs);
+  std::printf("inertia x 0.004: %s\n", rv.summary().c_str());
+  ASSERT_GT(rv.windows_diverged, 0);
+  EXPECT_LT(rv.windows_diverged, rv.windows_run);
+  EXPECT_EQ(rv.diverged_at_s, rs.diverged_at_s);
+  EXPECT_TRUE(std::is_sorted(rv.diverged_at_s.begin(), rv.diverged_at_s.end()));
+  expectSameBits(pv, ps, "inertia x 0.004");
+}

@@ -121,3 +121,36 @@ TEST(Integrators, Rk4OnTheLiveStatePrefixEqualsFullRk4BitForBit) {
   ASSERT_EQ(ml.init(L), "");
   EXPECT_EQ(ml.liveStateDim(), State::kIq + 4);
 }
+
+// Imposed rotor speeds: four equal speeds on a line w(t) = w_a + (t - offset - t_a) dw / span on a
+// level quad at rest give the vertical climb v_z(t) = g t - (4 kT / m) int w^2 dt, a cubic in t,
+// and z a quartic: RK4 integrates both exactly (its error term is the fifth derivative), so
+// after any number of steps the state is the analytic one to round-off, but only if every stage
+// takes its speeds at its own time (midpoint speeds for all stages would miss by h^2 terms).
+TEST(Integrators, ImposedSpeedsClimbIsTheAnalyticPolynomial) {
+  Vehicle v = rbtest::quadX(MotorModel::FirstOrder, InputKind::Speed);
+  v.motor.tau_up_s = v.motor.tau_down_s = 1.0;
+  Model m;
+  ASSERT_EQ(m.init(v), "");
+  SpeedLine line;
+  line.w_a.head(4).setConstant(1200.0);
+  line.w_b.head(4).setConstant(1500.0);
+  line.t_a_s = 0.3;
+  line.span_s = 0.8;
+  line.offset_s = 0.05;
+  line.tau_s = 1.0;
+  const double a = 1200.0, b = 300.0 / 0.8;  // w = a + b (t - 0.35)
+  const double t0 = 0.35, h = 0.013;
+  State x = State::atRest(Eigen::Vector3d(0, 0, -10), 0.0);
+  for (int n = 0; n < 40; ++n) rk4StepImposedSpeeds(m, line, &x, t0 + n * h, h);
+  const double T = 40 * h, c = 4.0 * v.prop.kT_N_s2 / v.mass_kg;
+  // int_0^T (a + b s)^2 ds and its integral
+  const double vz = kGravity_m_s2 * T - c * (a * a * T + a * b * T * T + b * b * T * T * T / 3.0);
+  const double dz = kGravity_m_s2 * T * T / 2.0 - c * (a * a * T * T / 2.0 + a * b * T * T * T / 3.0 + b * b * T * T * T * T / 12.0);
+  EXPECT_NEAR(x.v_W()[2], vz, 1e-12 * std::fabs(vz) + 1e-12);
+  EXPECT_NEAR(x.p_W()[2], -10.0 + dz, 1e-12);
+  EXPECT_LT(x.v_W()[2], -10.0) << "a real climb (about 30 m/s up), not a trivial one";
+  // After the step the speeds are the line's at the step's end, and nothing rotates.
+  for (int i = 0; i < 4; ++i) EXPECT_DOUBLE_EQ(x.w()[i], a + b * T);
+  EXPECT_LE(x.omega_B().norm(), 1e-12);
+}

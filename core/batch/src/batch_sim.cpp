@@ -88,40 +88,67 @@ BatchSim::~BatchSim() {
 }
 
 std::string BatchSim::init(const std::vector<Vehicle>& vehicles, const BatchOptions& o) {
-  if (!workers_.empty()) return "BatchSim::init: already initialised";
-  if (vehicles.empty()) return "a batch needs at least one vehicle";
+  const auto at = [](const void* ctx, int i) -> const Vehicle& {
+    return (*static_cast<const std::vector<Vehicle>*>(ctx))[static_cast<std::size_t>(i)];
+  };
+  return initModels(static_cast<int>(vehicles.size()), at, &vehicles, false, o);
+}
+
+std::string BatchSim::init(const Vehicle& vehicle, int copies, const BatchOptions& o) {
+  const auto at = [](const void* ctx, int) -> const Vehicle& { return *static_cast<const Vehicle*>(ctx); };
+  return initModels(copies, at, &vehicle, true, o);
+}
+
+std::string BatchSim::initModels(int n, const Vehicle& (*vehicle)(const void*, int), const void* ctx, bool copies,
+                                 const BatchOptions& o) {
+  if (!workers_.empty() || n_ > 0) return "BatchSim::init: already initialised";
+  if (n <= 0) return "a batch needs at least one vehicle";
   if (!(o.dt_s > 0.0) || !std::isfinite(o.dt_s)) return "dt must be positive and finite";
   if (!(o.max_body_rate_rad_s > 0.0)) return "max_body_rate must be positive";
   if (o.threads < 0) return "threads must be >= 0 (0: one per hardware thread)";
   o_ = o;
   isa_ = o.auto_isa ? bestIsa() : o.isa;
   if (!cpuRuns(isa_)) return std::string("this CPU does not run the ") + toString(isa_) + " kernel";
-  n_ = static_cast<int>(vehicles.size());
+  n_ = n;
   stride_ = (static_cast<std::size_t>(n_) + L - 1) / L * L;
-  models_.assign(vehicles.size(), Model());
-  trim_u_.assign(vehicles.size(), RotorArray::Zero());
-  reason_.assign(vehicles.size(), "");
-  scalar_why_.assign(vehicles.size(), "");
-  steps_.assign(vehicles.size(), 0);
+  models_.assign(static_cast<std::size_t>(n_), Model());
+  trim_u_.assign(static_cast<std::size_t>(n_), RotorArray::Zero());
+  reason_.assign(static_cast<std::size_t>(n_), "");
+  scalar_why_.assign(static_cast<std::size_t>(n_), "");
+  steps_.assign(static_cast<std::size_t>(n_), 0);
   const std::size_t bytes = sizeof(double) * State::kDim * stride_;
   x_store_.reset(static_cast<double*>(std::aligned_alloc(64, bytes)));
   x_ = x_store_.get();
   std::memset(x_, 0, bytes);
   k_ = 0;
   for (int i = 0; i < n_; ++i) {
-    const Vehicle& v = vehicles[static_cast<std::size_t>(i)];
-    const auto fail = [&](const std::string& why) { return "vehicle " + std::to_string(i) + " (" + v.name + "): " + why; };
+    if (copies && i > 0) {
+      // The same vehicle: its resolved model, trim and reason copied from vehicle 0.
+      models_[static_cast<std::size_t>(i)] = models_[0];
+      trim_u_[static_cast<std::size_t>(i)] = trim_u_[0];
+      scalar_why_[static_cast<std::size_t>(i)] = scalar_why_[0];
+      setStateOf(i, stateOf(0));
+      continue;
+    }
+    const Vehicle& v = vehicle(ctx, i);
+    const auto fail = [&](const std::string& why) {
+      n_ = 0;
+      return "vehicle " + std::to_string(i) + " (" + v.name + "): " + why;
+    };
     std::string err = validate(v);
     if (err.empty()) err = models_[static_cast<std::size_t>(i)].init(v);
     if (!err.empty()) return fail(err);
     const Model& m = models_[static_cast<std::size_t>(i)];
-    const TrimResult t = trim(m, 0.0, o.altitude_m);
-    if (!t.ok) return fail("no hover trim at " + std::to_string(o.altitude_m) + " m: " + t.reason);
-    trim_u_[static_cast<std::size_t>(i)] = t.u;
-    setStateOf(i, t.state);
+    if (o.trim) {
+      const TrimResult t = trim(m, 0.0, o.altitude_m);
+      if (!t.ok) return fail("no hover trim at " + std::to_string(o.altitude_m) + " m: " + t.reason);
+      trim_u_[static_cast<std::size_t>(i)] = t.u;
+      setStateOf(i, t.state);
+    }
     k_ = std::max(k_, v.n_rotors);
-    scalar_why_[static_cast<std::size_t>(i)] = scalarWhy(m);
+    scalar_why_[static_cast<std::size_t>(i)] = o.vectorise ? scalarWhy(m) : "vectorise is off";
   }
+  if (copies) k_ = models_[0].nRotors();
   // Padding lanes past the last vehicle repeat the last block's first vehicle (state, inputs and
   // constants), so that they compute finite numbers; they are never stepped.
   const std::size_t pad_src = stride_ - L;
@@ -158,6 +185,7 @@ std::string BatchSim::init(const std::vector<Vehicle>& vehicles, const BatchOpti
   }
   u_soa_.assign(4 * stride_, 0.0);
   u_scalar_.assign(static_cast<std::size_t>(n_) * kMaxRotors, 0.0);
+  each_soa_.assign(static_cast<std::size_t>(each_row::kRows) * stride_, 0.0);
   const int threads = o.threads > 0 ? o.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   diverged_now_.assign(static_cast<std::size_t>(threads), 0);
   for (int w = 1; w < threads; ++w) workers_.emplace_back([this, w] { workerLoop(w); });
@@ -172,6 +200,66 @@ State BatchSim::stateOf(int i) const {
 
 void BatchSim::setStateOf(int i, const State& s) {
   for (int j = 0; j < State::kDim; ++j) x_[static_cast<std::size_t>(j) * stride_ + static_cast<std::size_t>(i)] = s.x[j];
+}
+
+int BatchSim::stepEach(const EachStep& e) {
+  const std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+  if (!e.h_s || !e.t_s) throw std::invalid_argument("stepEach: step sizes and times are needed");
+  if (!e.lines && (!e.u || e.row_stride < static_cast<std::size_t>(k_)))
+    throw std::invalid_argument("stepEach: inputs of " + std::to_string(k_) + " values per vehicle are needed");
+  for (int i = 0; e.lines && i < n_; ++i) {
+    const MotorParams& mp = models_[static_cast<std::size_t>(i)].vehicle().motor;
+    if (mp.model != MotorModel::FirstOrder || mp.input != InputKind::Speed)
+      throw std::invalid_argument("vehicle " + std::to_string(i) + ": imposed speeds need a first-order motor with speed inputs");
+  }
+  const auto row = [&](int k) { return each_soa_.data() + static_cast<std::size_t>(k) * stride_; };
+  for (std::size_t i = 0; i < stride_; ++i) {
+    // Padding lanes repeat the last block's first vehicle's values, so that they compute finite numbers.
+    const std::size_t src = i < static_cast<std::size_t>(n_) ? i : stride_ - L;
+    row(each_row::kH)[i] = e.h_s[src];
+    row(each_row::kT)[i] = e.t_s[src];
+    if (e.lines) {
+      const SpeedLine& l = e.lines[src];
+      for (int r = 0; r < 4; ++r) {
+        row(each_row::kWa + r)[i] = l.w_a[r];
+        row(each_row::kWb + r)[i] = l.w_b[r];
+      }
+      row(each_row::kTa)[i] = l.t_a_s;
+      row(each_row::kSpan)[i] = l.span_s;
+      row(each_row::kOffset)[i] = l.offset_s;
+      row(each_row::kTau)[i] = l.tau_s;
+    } else {
+      for (int r = 0; r < kMaxRotors; ++r) {
+        const double ur = r < k_ ? e.u[src * e.row_stride + static_cast<std::size_t>(r)] : 0.0;
+        if (src == i) u_scalar_[i * kMaxRotors + static_cast<std::size_t>(r)] = ur;
+        if (r < 4) u_soa_[static_cast<std::size_t>(r) * stride_ + i] = ur;
+      }
+    }
+  }
+  each_ = &e;
+  const int stopped_now = dispatch(1);
+  each_ = nullptr;
+  last_step_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return stopped_now;
+}
+
+int BatchSim::dispatch(long n_steps) {
+  for (int& d : diverged_now_) d = 0;
+  if (!workers_.empty()) {
+    std::unique_lock<std::mutex> lock(mu_);
+    job_steps_ = n_steps;
+    pending_ = static_cast<long>(workers_.size());
+    ++generation_;
+    cv_start_.notify_all();
+  }
+  runItems(0, n_steps);
+  if (!workers_.empty()) {
+    std::unique_lock<std::mutex> lock(mu_);
+    cv_done_.wait(lock, [this] { return pending_ == 0; });
+  }
+  int total = 0;
+  for (int d : diverged_now_) total += d;
+  return total;
 }
 
 int BatchSim::step(const double* u, std::size_t row_stride, long n_steps) {
@@ -198,22 +286,7 @@ int BatchSim::step(const double* u, std::size_t row_stride, long n_steps) {
     for (int r = 0; r < 4; ++r)
       u_soa_[static_cast<std::size_t>(r) * stride_ + l] = u_soa_[static_cast<std::size_t>(r) * stride_ + stride_ - L];
   if (n_steps == 0) return done(0);
-  for (int& d : diverged_now_) d = 0;
-  if (!workers_.empty()) {
-    std::unique_lock<std::mutex> lock(mu_);
-    job_steps_ = n_steps;
-    pending_ = static_cast<long>(workers_.size());
-    ++generation_;
-    cv_start_.notify_all();
-  }
-  runItems(0, n_steps);
-  if (!workers_.empty()) {
-    std::unique_lock<std::mutex> lock(mu_);
-    cv_done_.wait(lock, [this] { return pending_ == 0; });
-  }
-  int total = 0;
-  for (int d : diverged_now_) total += d;
-  return done(total);
+  return done(dispatch(n_steps));
 }
 
 void BatchSim::workerLoop(int worker) {
@@ -254,9 +327,13 @@ void BatchSim::stepBlock(int worker, int bi, long n_steps) {
   a.u = u_soa_.data() + b.first;
   a.n_steps = n_steps;
   a.dt = o_.dt_s;
+  if (each_) {
+    a.drive = each_->lines ? KernelDrive::Imposed : KernelDrive::HeldEach;
+    a.each = each_soa_.data() + b.first;
+  }
   bool any = false;
   for (int l = 0; l < L; ++l) {
-    a.active[l] = l < b.count && !diverged(b.first + l);
+    a.active[l] = l < b.count && !diverged(b.first + l) && (!each_ || each_->h_s[b.first + l] > 0.0);
     any = any || a.active[l];
   }
   if (!any) return;
@@ -279,7 +356,8 @@ void BatchSim::stopped(int worker, int i, bool not_finite) {
   std::ostringstream os;
   os.precision(4);
   if (not_finite) {
-    os << "state became NaN/Inf at t = " << double(steps + 1) * o_.dt_s << " s";
+    const double t = each_ ? each_->t_s[i] + each_->h_s[i] : double(steps + 1) * o_.dt_s;
+    os << "state became NaN/Inf at t = " << t << " s";
     why = os.str();
   } else if (stateWithinLimits(models_[static_cast<std::size_t>(i)], stateOf(i), double(steps) * o_.dt_s,
                                o_.max_body_rate_rad_s, &why)) {
@@ -297,6 +375,21 @@ void BatchSim::stepScalar(int worker, int i, long n_steps) {
   for (int r = 0; r < kMaxRotors; ++r) u.u[r] = u_scalar_[static_cast<std::size_t>(i) * kMaxRotors + static_cast<std::size_t>(r)];
   State x = stateOf(i);
   long& steps = steps_[static_cast<std::size_t>(i)];
+  if (each_) {
+    const double h = each_->h_s[i];
+    if (!(h > 0.0)) return;
+    const State prev = x;
+    if (each_->lines) rk4StepImposedSpeeds(m, each_->lines[i], &x, each_->t_s[i], h);
+    else integrate(IntegratorKind::Rk4, m, &x, u, h);
+    if (!x.x.allFinite()) {
+      setStateOf(i, prev);
+      stopped(worker, i, true);
+      return;
+    }
+    ++steps;
+    setStateOf(i, x);
+    return;
+  }
   std::string why;
   for (long n = 0; n < n_steps; ++n) {
     const State prev = x;

@@ -40,6 +40,16 @@ struct BatchSim::Block {
   alignas(64) double max_rate_sq[L];  ///< (max body rate)^2 [(rad/s)^2]
 };
 
+/// How the kernel drives its lanes: BatchSim::step's fixed steps with held inputs, or stepEach's
+/// single step per lane of its own size with held inputs or imposed speeds (only a non-finite
+/// state stops a lane then).
+enum class KernelDrive { Held, HeldEach, Imposed };
+
+/// stepEach's per-lane values in SoA: row k of lane l at each[k * stride + l].
+namespace each_row {
+inline constexpr int kH = 0, kT = 1, kWa = 2, kWb = 6, kTa = 10, kSpan = 11, kOffset = 12, kTau = 13, kRows = 14;
+}
+
 struct KernelArgs {
   const BatchSim::Block* block = nullptr;
   double* x = nullptr;        ///< &state[first]: element j of lane l at x[j * stride + l]
@@ -47,6 +57,8 @@ struct KernelArgs {
   const double* u = nullptr;  ///< &inputs_soa[first]: rotor r of lane l at u[r * stride + l]
   long n_steps = 0;
   double dt = 0.0;
+  KernelDrive drive = KernelDrive::Held;
+  const double* each = nullptr;  ///< &each_soa[first] for the stepEach drives (each_row)
   bool active[L] = {};        ///< in: lanes to step; out: lanes still going
   long fail_step[L] = {};     ///< out: steps taken before (NotFinite) or with (others) the failure
   Fail fail[L] = {};

@@ -160,25 +160,62 @@ RB_INLINE void derivative(const Consts& c, const Live& s, const V (&u)[4], const
   for (int i = 0; i < 4; ++i) d->w[i] = w_dot[i];
 }
 
-// Simulation::checkState's tests on the whole block; bit l set when lane l fails one.
-RB_INLINE M failing(const Consts& c, const Live& s) {
+// Bit l set when lane l's state holds a NaN or an infinity.
+RB_INLINE M notFinite(const Live& s) {
   V nonfinite = splat(0.0);  // 0 * x is NaN exactly when x is NaN or infinite
   for (int k = 0; k < 17; ++k) nonfinite += *at(s, k) * 0.0;
+  return nonfinite != 0;
+}
+
+// Simulation::checkState's tests on the whole block; bit l set when lane l fails one.
+RB_INLINE M failing(const Consts& c, const Live& s) {
   const V rate_sq = s.om[0] * s.om[0] + s.om[1] * s.om[1] + s.om[2] * s.om[2];
   const V speed_sq = s.v[0] * s.v[0] + s.v[1] * s.v[1] + s.v[2] * s.v[2];
-  M bad = (nonfinite != 0) | (rate_sq > c.max_rate_sq) | (s.p[2] > 0) | (speed_sq > 300.0 * 300.0);
+  M bad = notFinite(s) | (rate_sq > c.max_rate_sq) | (s.p[2] > 0) | (speed_sq > 300.0 * 300.0);
   for (int i = 0; i < 4; ++i) bad |= vabs(s.w[i]) > c.max_w;
   return bad;
 }
 
+// Imposed speeds (rk4StepImposedSpeeds, physics/integrators.cpp): a lane's line in vectors.
+struct Line {
+  V w_a[4], dw[4], u_slope[4], t_a, span, offset;
+};
+
+RB_INLINE void loadLine(const double* each, std::size_t stride, int o, Line* l) {
+  const auto row = [&](int k) { return load(each + static_cast<std::size_t>(k) * stride + o); };
+  l->t_a = row(each_row::kTa);
+  l->span = row(each_row::kSpan);
+  l->offset = row(each_row::kOffset);
+  const V tau = row(each_row::kTau);
+  for (int i = 0; i < 4; ++i) {
+    l->w_a[i] = row(each_row::kWa + i);
+    l->dw[i] = row(each_row::kWb + i) - l->w_a[i];
+    l->u_slope[i] = tau * l->dw[i] / l->span;
+  }
+}
+
+// imposeSpeeds: the speeds at time ts into s->w and their first-order inputs into w_cmd.
+RB_INLINE void impose(const Line& l, const V& ts, Live* s, V (&w_cmd)[4]) {
+  const V fr = (ts - l.offset - l.t_a) / l.span;
+  for (int i = 0; i < 4; ++i) {
+    s->w[i] = l.w_a[i] + fr * l.dw[i];
+    w_cmd[i] = s->w[i] + l.u_slope[i];
+  }
+}
+
 // Lanes [o, o + VL) of the block through all n_steps.
-template <MotorModel kMotor, InputKind kInput>
+template <MotorModel kMotor, InputKind kInput, KernelDrive kDrive>
 void run(KernelArgs& a, int o) {
+  constexpr bool kImposed = kDrive == KernelDrive::Imposed;
+  static_assert(!kImposed || (kMotor == MotorModel::FirstOrder && kInput == InputKind::Speed),
+                "imposed speeds drive first-order speed-input motors");
   const BatchSim::Block& b = *a.block;
   Consts c;
   loadConsts(b, o, &c);
-  V u[4], w_cmd[4];
-  for (int i = 0; i < 4; ++i) {
+  V u[4] = {}, w_cmd[4] = {};
+  Line line;
+  if constexpr (kImposed) loadLine(a.each, a.stride, o, &line);
+  for (int i = 0; i < 4 && !kImposed; ++i) {
     u[i] = load(a.u + static_cast<std::size_t>(i) * a.stride + o);
     // Model::commandedSpeedsOf; constant over the call, as the inputs are held.
     if constexpr (kInput == InputKind::Thrust) w_cmd[i] = vsqrt(sel(u[i] > 0, u[i], splat(0.0)) * load(b.inv_kT + o));
@@ -199,16 +236,30 @@ void run(KernelArgs& a, int o) {
     for (int l = 0; l < VL; ++l) any = any || a.active[o + l];
     if (!any) return;
   }
-  const double h = a.dt, h2 = 0.5 * h, h6 = h / 6.0;
+  // One step size per lane for stepEach (the same IEEE operations as the scalar h / 6.0 per lane).
+  const V h = kDrive == KernelDrive::Held ? splat(a.dt) : load(a.each + each_row::kH * a.stride + o);
+  const V h2 = 0.5 * h, h6 = h / 6.0;
+  V t0 = splat(0.0);
+  if constexpr (kImposed) t0 = load(a.each + each_row::kT * a.stride + o);
   for (long n = 0; n < a.n_steps; ++n) {
-    // rk4StepHead on the live elements.
+    // rk4StepHead on the live elements (rk4StepImposedSpeeds's stages when speeds are imposed:
+    // each stage's speeds from the line at its own time).
     Live k, y, acc, Xn;
-    derivative<kMotor>(c, X, u, w_cmd, &k);
+    if constexpr (kImposed) {
+      y = X;
+      impose(line, t0, &y, w_cmd);
+      derivative<kMotor>(c, y, u, w_cmd, &k);
+    } else {
+      derivative<kMotor>(c, X, u, w_cmd, &k);
+    }
     for (int j = 0; j < 17; ++j) *at(acc, j) = *at(k, j), *at(y, j) = *at(X, j) + h2 * *at(k, j);
+    if constexpr (kImposed) impose(line, t0 + h2, &y, w_cmd);
     derivative<kMotor>(c, y, u, w_cmd, &k);
     for (int j = 0; j < 17; ++j) *at(acc, j) = *at(acc, j) + 2.0 * *at(k, j), *at(y, j) = *at(X, j) + h2 * *at(k, j);
+    if constexpr (kImposed) impose(line, t0 + h2, &y, w_cmd);
     derivative<kMotor>(c, y, u, w_cmd, &k);
     for (int j = 0; j < 17; ++j) *at(acc, j) = *at(acc, j) + 2.0 * *at(k, j), *at(y, j) = *at(X, j) + h * *at(k, j);
+    if constexpr (kImposed) impose(line, t0 + h, &y, w_cmd);
     derivative<kMotor>(c, y, u, w_cmd, &k);
     for (int j = 0; j < 17; ++j) *at(Xn, j) = *at(X, j) + h6 * (*at(acc, j) + *at(k, j));
     // Model::project: Eigen's normalize() (squared norm by two-wide packets, then divide).
@@ -217,7 +268,9 @@ void run(KernelArgs& a, int o) {
     for (int i = 0; i < 4; ++i) Xn.q[i] = sel(z > 0, Xn.q[i] / norm, Xn.q[i]);
     if constexpr (kMotor == MotorModel::Instant)
       for (int i = 0; i < 4; ++i) Xn.w[i] = w_cmd[i];
-    const M bad = failing(c, Xn) & active;
+    if constexpr (kImposed) impose(line, t0 + h, &Xn, w_cmd);
+    // stepEach's caller judges divergence by its own limits: only a non-finite state stops a lane.
+    const M bad = (kDrive == KernelDrive::Held ? failing(c, Xn) : notFinite(Xn)) & active;
     bool any_bad = false;
     for (int l = 0; l < VL; ++l) any_bad = any_bad || bad[l] != 0;
     if (!any_bad && all_active) {
@@ -252,23 +305,32 @@ void run(KernelArgs& a, int o) {
 
 }  // namespace
 
-template <MotorModel kMotor, InputKind kInput>
+template <MotorModel kMotor, InputKind kInput, KernelDrive kDrive>
 void runBlock(KernelArgs& a) {
-  for (int o = 0; o < L; o += VL) run<kMotor, kInput>(a, o);
+  for (int o = 0; o < L; o += VL) run<kMotor, kInput, kDrive>(a, o);
 }
 
-void stepBlock(KernelArgs& a) {
+template <KernelDrive kDrive>
+void stepHeld(KernelArgs& a) {
   using MM = MotorModel;
   using IK = InputKind;
   const MM m = a.block->motor;
   const IK in = a.block->input;
-  if (m == MM::Pmsm) runBlock<MM::Pmsm, IK::Voltage>(a);
-  else if (m == MM::FirstOrder && in == IK::Speed) runBlock<MM::FirstOrder, IK::Speed>(a);
-  else if (m == MM::FirstOrder && in == IK::Thrust) runBlock<MM::FirstOrder, IK::Thrust>(a);
-  else if (m == MM::FirstOrder && in == IK::Throttle) runBlock<MM::FirstOrder, IK::Throttle>(a);
-  else if (m == MM::Instant && in == IK::Speed) runBlock<MM::Instant, IK::Speed>(a);
-  else if (m == MM::Instant && in == IK::Thrust) runBlock<MM::Instant, IK::Thrust>(a);
-  else runBlock<MM::Instant, IK::Throttle>(a);
+  if (m == MM::Pmsm) runBlock<MM::Pmsm, IK::Voltage, kDrive>(a);
+  else if (m == MM::FirstOrder && in == IK::Speed) runBlock<MM::FirstOrder, IK::Speed, kDrive>(a);
+  else if (m == MM::FirstOrder && in == IK::Thrust) runBlock<MM::FirstOrder, IK::Thrust, kDrive>(a);
+  else if (m == MM::FirstOrder && in == IK::Throttle) runBlock<MM::FirstOrder, IK::Throttle, kDrive>(a);
+  else if (m == MM::Instant && in == IK::Speed) runBlock<MM::Instant, IK::Speed, kDrive>(a);
+  else if (m == MM::Instant && in == IK::Thrust) runBlock<MM::Instant, IK::Thrust, kDrive>(a);
+  else runBlock<MM::Instant, IK::Throttle, kDrive>(a);
+}
+
+void stepBlock(KernelArgs& a) {
+  switch (a.drive) {
+    case KernelDrive::Held: stepHeld<KernelDrive::Held>(a); break;
+    case KernelDrive::HeldEach: stepHeld<KernelDrive::HeldEach>(a); break;
+    case KernelDrive::Imposed: runBlock<MotorModel::FirstOrder, InputKind::Speed, KernelDrive::Imposed>(a); break;
+  }
 }
 
 }  // namespace rb::batch::ROTORBENCH_BATCH_NS

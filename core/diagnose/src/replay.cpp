@@ -4,9 +4,12 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
+#include <utility>
 
 #include <Eigen/LU>
 
+#include "rotorbench/batch/batch_sim.hpp"
 #include "rotorbench/io/input_error.hpp"
 #include "rotorbench/physics/integrators.hpp"
 #include "rotorbench/physics/motor.hpp"
@@ -464,7 +467,7 @@ Prediction equationError(const Model& m, const LogData& log, const EquationError
 
 namespace {
 
-// One window's integration: the state, the model and what drives it.
+// What drives the windows: the model, the anchors and the logged speeds or inputs.
 class Shooter {
  public:
   Shooter(const Vehicle& v, const LogData& log, const Columns& c, const OutputErrorOptions& o)
@@ -506,31 +509,32 @@ class Shooter {
     return x;
   }
 
-  /// Advance x from log time t by h.
-  void step(State* x, double t, double h) const {
-    if (o_.drive == Drive::Inputs) {
-      Input u;
-      driveAt(t, x, &u);
-      integrate(IntegratorKind::Rk4, model_, x, u, h);
-      return;
-    }
-    // RK4 (thesis 000 eqs. 3.3-3.9) with the rotor speeds imposed at each stage's own time, from
-    // the log row interval holding the substep's midpoint: the speeds linear in time and their
-    // acceleration its constant slope, so the rotor-acceleration torque integrates to J_r dw
-    // exactly.
+  /// The measured-speed line of the log row interval holding log time t - offset (the first or
+  /// last interval outside the log): a substep takes the line at its midpoint for all four RK4
+  /// stages (rk4StepImposedSpeeds).
+  SpeedLine lineAt(double t) const {
     std::size_t j = 0;
     double fr = 0.0;
-    locate(t_, t + 0.5 * h - o_.time_offset_s, &j, &fr);
-    State::Vec k1, k2, k3, k4;
-    const State::Vec x0 = x->x;
-    f(j, t, x0, &k1);
-    f(j, t + 0.5 * h, x0 + 0.5 * h * k1, &k2);
-    f(j, t + 0.5 * h, x0 + 0.5 * h * k2, &k3);
-    f(j, t + h, x0 + h * k3, &k4);
-    x->x = x0 + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-    x->q_WB().normalize();
+    locate(t_, t - o_.time_offset_s, &j, &fr);
+    SpeedLine l;
+    for (int i = 0; i < n_; ++i) {
+      l.w_a[i] = (*c_.w[i])[j];
+      l.w_b[i] = (*c_.w[i])[j + 1];
+    }
+    l.t_a_s = t_[j];
+    l.span_s = t_[j + 1] - t_[j];
+    l.offset_s = o_.time_offset_s;
+    l.tau_s = kSpeedTau_s;
+    return l;
+  }
+
+  /// The logged inputs held at log time t (from the last row at or before t - offset; zero
+  /// before the first row).
+  Input heldInputs(double t) const {
     Input u;
-    imposeSpeeds(j, t + h, x, &u);
+    State unused;
+    driveAt(t, &unused, &u);
+    return u;
   }
 
   /// Specific force at x and log time t (for the ax, ay, az channels).
@@ -542,6 +546,8 @@ class Shooter {
     model_.derivative(s, u, &xd, &terms);
     return terms.specific_force_B;
   }
+
+  const Model& model() const { return model_; }
 
   bool diverged(const State& x) const {
     if (!x.x.allFinite() || x.omega_B().norm() > o_.max_body_rate_rad_s) return true;
@@ -563,26 +569,8 @@ class Shooter {
     }
     double fr = 0.0;
     if (!locate(t_, tq, &j, &fr)) return false;
-    imposeSpeeds(j, t, x, u);
+    imposeSpeeds(lineAt(t), n_, t, x, u);
     return true;
-  }
-  /// Speeds at log time t on the line through rows j, j+1, and u = w + tau w_dot with its slope.
-  void imposeSpeeds(std::size_t j, double t, State* x, Input* u) const {
-    const double span = t_[j + 1] - t_[j];
-    const double fr = (t - o_.time_offset_s - t_[j]) / span;
-    for (int i = 0; i < n_; ++i) {
-      const double w0 = (*c_.w[i])[j], w1 = (*c_.w[i])[j + 1];
-      x->w()[i] = w0 + fr * (w1 - w0);
-      u->u[i] = x->w()[i] + kSpeedTau_s * (w1 - w0) / span;
-    }
-  }
-
-  void f(std::size_t j, double t, const State::Vec& y, State::Vec* yd) const {
-    State s;
-    s.x = y;
-    Input u;
-    imposeSpeeds(j, t, &s, &u);
-    model_.derivative(s, u, reinterpret_cast<State*>(yd));
   }
 
   const Vehicle& v_;
@@ -688,52 +676,118 @@ struct WindowContext {
   const std::vector<double>& t;
 };
 
-// Stage 4: one window, rows k0 .. k-1: anchor on the logged state at k0, RK4 sub-steps of at
-// most dt_s between rows until the window ends or the state diverges, then the sensor model on
-// the predicted rates.
-void runWindow(const WindowContext& w, std::size_t k0, std::size_t k, Prediction& P, ReplayReport& rep,
-               std::vector<double>& sensor_work) {
+// Stage 4: every window at once, each window one vehicle of a batch (core/batch): the windows
+// are independent short simulations. Window i anchors on the logged state at its first row k0
+// and advances row by row in RK4 substeps of at most dt_s that land on every row (substep s of
+// row interval j from t_j + s h); row r of all windows is stepped together, each window with its
+// own substep size and drive, until its rows end or it diverges (cut off at that row). Then the
+// sensor model on each window's predicted rates.
+void runWindows(const WindowContext& w, const std::vector<std::pair<std::size_t, std::size_t>>& rows, Prediction& P,
+                ReplayReport& rep) {
   const std::vector<double>& t = w.t;
-  State x = w.sh.anchor(k0);
-  if (!x.x.allFinite()) {
-    ++rep.windows_skipped;
-    return;
-  }
-  const int win = rep.windows_run++;
-  std::fill(P.window.begin() + static_cast<long>(k0), P.window.begin() + static_cast<long>(k), win);
-  w.record(k0, x);
-  std::size_t last = k0;  // last row predicted
-  for (std::size_t j = k0; j + 1 < k; ++j) {
-    const double span = t[j + 1] - t[j];
-    const int sub = std::max(1, static_cast<int>(std::ceil(span / w.o.dt_s - 1e-9)));
-    const double h = span / sub;
-    for (int s = 0; s < sub; ++s) w.sh.step(&x, t[j] + s * h, h);
-    if (w.sh.diverged(x)) {
-      ++rep.windows_diverged;
-      rep.diverged_at_s.push_back(t[j + 1]);
-      break;
+  struct Window {
+    std::size_t k0, k, last;  // rows k0 .. k-1; last row predicted
+    bool live;
+  };
+  std::vector<Window> wins;
+  std::vector<State> anchors;
+  for (const auto& [k0, k] : rows) {
+    const State x = w.sh.anchor(k0);
+    if (!x.x.allFinite()) {
+      ++rep.windows_skipped;
+      continue;
     }
-    w.record(j + 1, x);
-    last = j + 1;
+    std::fill(P.window.begin() + static_cast<long>(k0), P.window.begin() + static_cast<long>(k), rep.windows_run++);
+    w.record(k0, x);
+    wins.push_back({k0, k, k0, true});
+    anchors.push_back(x);
   }
-  for (int a = 0; a < 3; ++a)
-    applySensor(w.v.effects, t.data() + k0, w.record.pr[a]->data() + k0, last + 1 - k0, &sensor_work);
+  if (wins.empty()) return;
+  const int W = static_cast<int>(wins.size());
+  batch::BatchSim sim;
+  batch::BatchOptions bo;
+  bo.dt_s = w.o.dt_s;
+  bo.threads = 1;  // per-substep calls: too short to hand to a second thread
+  bo.trim = false;
+  bo.vectorise = w.o.vectorise;
+  bo.max_body_rate_rad_s = w.o.max_body_rate_rad_s;
+  const std::string err = sim.init(w.sh.model().vehicle(), W, bo);
+  if (!err.empty()) throw std::runtime_error("output error replay: " + err);
+  for (int i = 0; i < W; ++i) sim.setStateOf(i, anchors[static_cast<std::size_t>(i)]);
+  rep.windows_vectorised = sim.vectorisedCount();
+
+  const bool speeds = w.o.drive == Drive::MeasuredSpeeds;
+  std::vector<double> t_s(static_cast<std::size_t>(W)), h_s(t_s.size()), h_row(t_s.size());
+  std::vector<int> sub(t_s.size());
+  std::vector<double> u(speeds ? 0 : t_s.size() * kMaxRotors);
+  std::vector<SpeedLine> lines(speeds ? t_s.size() : 0);
+  batch::EachStep e;
+  e.t_s = t_s.data();
+  e.h_s = h_s.data();
+  if (speeds) e.lines = lines.data();
+  else e.u = u.data(), e.row_stride = kMaxRotors;
+  for (std::size_t r = 0;; ++r) {
+    int max_sub = 0;
+    for (std::size_t i = 0; i < wins.size(); ++i) {
+      Window& win = wins[i];
+      if (win.live && win.k0 + r + 1 >= win.k) win.live = false;  // its rows are done
+      sub[i] = 0;
+      if (!win.live) continue;
+      const std::size_t j = win.k0 + r;
+      const double span = t[j + 1] - t[j];
+      sub[i] = std::max(1, static_cast<int>(std::ceil(span / w.o.dt_s - 1e-9)));
+      h_row[i] = span / sub[i];
+      max_sub = std::max(max_sub, sub[i]);
+    }
+    if (max_sub == 0) break;
+    for (int s = 0; s < max_sub; ++s) {
+      for (std::size_t i = 0; i < wins.size(); ++i) {
+        h_s[i] = s < sub[i] ? h_row[i] : 0.0;
+        if (!(h_s[i] > 0.0)) continue;
+        t_s[i] = t[wins[i].k0 + r] + s * h_row[i];
+        if (speeds) lines[i] = w.sh.lineAt(t_s[i] + 0.5 * h_s[i]);
+        else {
+          const Input ui = w.sh.heldInputs(t_s[i]);
+          for (int q = 0; q < kMaxRotors; ++q) u[i * kMaxRotors + static_cast<std::size_t>(q)] = ui.u[q];
+        }
+      }
+      sim.stepEach(e);
+    }
+    for (std::size_t i = 0; i < wins.size(); ++i) {
+      Window& win = wins[i];
+      if (!win.live) continue;
+      const std::size_t j = win.k0 + r;
+      const State x = sim.stateOf(static_cast<int>(i));
+      if (sim.diverged(static_cast<int>(i)) || w.sh.diverged(x)) {
+        ++rep.windows_diverged;
+        rep.diverged_at_s.push_back(t[j + 1]);
+        win.live = false;
+        continue;
+      }
+      w.record(j + 1, x);
+      win.last = j + 1;
+    }
+  }
+  std::sort(rep.diverged_at_s.begin(), rep.diverged_at_s.end());  // log order (the windows do not overlap)
+  std::vector<double> sensor_work;
+  for (const Window& win : wins)
+    for (int a = 0; a < 3; ++a)
+      applySensor(w.v.effects, t.data() + win.k0, w.record.pr[a]->data() + win.k0, win.last + 1 - win.k0, &sensor_work);
 }
 
-// Stage 5: the rows whose drive (at t - offset) lies inside the log, cut into windows of
-// window_s, each run by runWindow.
-void runWindows(const WindowContext& w, Prediction& P, ReplayReport& rep) {
-  const std::vector<double>& t = w.t;
+// Stage 5: the rows whose drive (at t - offset) lies inside the log, cut into windows of window_s.
+std::vector<std::pair<std::size_t, std::size_t>> windowRows(const std::vector<double>& t, const OutputErrorOptions& o) {
   const std::size_t N = t.size();
   std::size_t k = 0, k_end = N;
-  while (k < N && t[k] - w.o.time_offset_s < t.front() - kTimeEps_s) ++k;
-  while (k_end > k && t[k_end - 1] - w.o.time_offset_s > t.back() + kTimeEps_s) --k_end;
-  std::vector<double> sensor_work;
+  while (k < N && t[k] - o.time_offset_s < t.front() - kTimeEps_s) ++k;
+  while (k_end > k && t[k_end - 1] - o.time_offset_s > t.back() + kTimeEps_s) --k_end;
+  std::vector<std::pair<std::size_t, std::size_t>> rows;
   while (k < k_end) {
     const std::size_t k0 = k;
-    while (k < k_end && t[k] < t[k0] + w.o.window_s - kTimeEps_s) ++k;
-    runWindow(w, k0, k, P, rep, sensor_work);
+    while (k < k_end && t[k] < t[k0] + o.window_s - kTimeEps_s) ++k;
+    rows.emplace_back(k0, k);
   }
+  return rows;
 }
 
 }  // namespace
@@ -754,7 +808,7 @@ Prediction outputError(const Vehicle& v, const LogData& log, const OutputErrorOp
   method << "output error, " << toString(o.drive) << ", " << o.window_s << " s windows, RK4 dt " << o.dt_s << " s";
   rep.method = method.str();
   rep.rows = N;
-  runWindows(WindowContext{v, o, sh, record, t}, P, rep);
+  runWindows(WindowContext{v, o, sh, record, t}, windowRows(t, o), P, rep);
   rep.samples_predicted = countFinite(*record.pr[0]);
   if (report) *report = rep;
   return P;

@@ -41,4 +41,34 @@ void integrate(IntegratorKind kind, const Model& model, State* x, const Input& u
   model.project(x, u);
 }
 
+void imposeSpeeds(const SpeedLine& line, int n_rotors, double t, State* x, Input* u) {
+  const double fr = (t - line.offset_s - line.t_a_s) / line.span_s;
+  for (int i = 0; i < n_rotors; ++i) {
+    const double dw = line.w_b[i] - line.w_a[i];
+    x->w()[i] = line.w_a[i] + fr * dw;
+    u->u[i] = x->w()[i] + line.tau_s * dw / line.span_s;
+  }
+}
+
+void rk4StepImposedSpeeds(const Model& model, const SpeedLine& line, State* x, double t, double h) {
+  const int n = model.nRotors();
+  const auto f = [&](double ts, const State::Vec& y, State::Vec* yd) {
+    State s;
+    s.x = y;
+    Input u;
+    imposeSpeeds(line, n, ts, &s, &u);
+    model.derivative(s, u, reinterpret_cast<State*>(yd));
+  };
+  State::Vec k1, k2, k3, k4;
+  const State::Vec x0 = x->x;
+  f(t, x0, &k1);
+  f(t + 0.5 * h, x0 + 0.5 * h * k1, &k2);
+  f(t + 0.5 * h, x0 + 0.5 * h * k2, &k3);
+  f(t + h, x0 + h * k3, &k4);
+  x->x = x0 + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  x->q_WB().normalize();
+  Input u;
+  imposeSpeeds(line, n, t + h, x, &u);
+}
+
 }  // namespace rb

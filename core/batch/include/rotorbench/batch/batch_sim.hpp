@@ -14,7 +14,10 @@
 // rb::integrate. The kernel is compiled for AVX-512, AVX2 and the x86-64-v2 baseline and chosen
 // at run time from the CPU; every variant gives the same bits (no FMA contraction).
 //
-// Allocation happens in init() only; step() allocates nothing.
+// stepEach takes one step per vehicle of its own size, with held inputs or imposed rotor speeds:
+// the diagnosis's replay windows as vehicles (core/diagnose, outputError).
+//
+// Allocation happens in init() only; step() and stepEach() allocate nothing.
 #include <chrono>
 #include <condition_variable>
 #include <cstddef>
@@ -24,6 +27,7 @@
 #include <thread>
 #include <vector>
 
+#include "rotorbench/physics/integrators.hpp"
 #include "rotorbench/physics/model.hpp"
 
 namespace rb::batch {
@@ -47,6 +51,21 @@ struct BatchOptions {
   Isa isa = Isa::Baseline;
   double max_body_rate_rad_s = 200.0;  ///< divergence threshold on |omega_B| (as RunOptions)
   double altitude_m = 10.0;            ///< initial hover trim height above ground (+ up)
+  bool trim = true;                    ///< start at hover trim; false: a zero state for the caller to set
+  bool vectorise = true;               ///< false: every vehicle through the scalar engine (same bits; for checks)
+};
+
+/// One call of BatchSim::stepEach: a single RK4 step per vehicle, each of its own size and from
+/// its own time, as a replay's windows need (multiple shooting: each window is a vehicle).
+struct EachStep {
+  const double* t_s = nullptr;  ///< per vehicle: the step's start time [s] (read by `lines`)
+  const double* h_s = nullptr;  ///< per vehicle: the step size [s]; <= 0: the vehicle stays this call
+  /// Held inputs, as BatchSim::step's (taken as given: a log's inputs are not range-checked) ...
+  const double* u = nullptr;
+  std::size_t row_stride = 0;
+  /// ... or, when set, one per vehicle: its rotor speeds imposed on a line (every vehicle then a
+  /// first-order motor with speed inputs, as the line's input assumes).
+  const SpeedLine* lines = nullptr;
 };
 
 class BatchSim {
@@ -59,6 +78,8 @@ class BatchSim {
   /// Validate and prepare the vehicles; every vehicle starts at its own hover trim at
   /// o.altitude_m. Returns "" or one line naming the vehicle (index and name) and the reason.
   std::string init(const std::vector<Vehicle>& vehicles, const BatchOptions& o);
+  /// `copies` vehicles of the same parameters (its model resolved once).
+  std::string init(const Vehicle& vehicle, int copies, const BatchOptions& o);
 
   int size() const { return n_; }
   /// Input values per vehicle: the largest rotor count of the batch.
@@ -84,6 +105,11 @@ class BatchSim {
   /// with reason(i). Returns the number of vehicles that diverged during this call.
   int step(const double* u, std::size_t row_stride, long n_steps);
 
+  /// One RK4 step per vehicle as `e` says (step sizes, times, held inputs or imposed speeds).
+  /// Only a non-finite state stops a vehicle (it keeps its last finite state, with reason(i)):
+  /// the caller judges divergence by its own limits. Returns the vehicles stopped by this call.
+  int stepEach(const EachStep& e);
+
   bool diverged(int i) const { return reason_[static_cast<std::size_t>(i)].size() > 0; }
   const std::string& reason(int i) const { return reason_[static_cast<std::size_t>(i)]; }
   /// Steps vehicle i has taken (it stops counting when it diverges); time = steps * dt.
@@ -105,6 +131,9 @@ class BatchSim {
   struct Block;  // one vectorised block's constants (batch/src/kernel.hpp)
 
  private:
+  std::string initModels(int n, const Vehicle& (*vehicle)(const void*, int), const void* ctx, bool copies,
+                         const BatchOptions& o);
+  int dispatch(long n_steps);
   void runItems(int worker, long n_steps);
   void stepScalar(int worker, int i, long n_steps);
   void stepBlock(int worker, int b, long n_steps);
@@ -126,6 +155,8 @@ class BatchSim {
   std::vector<double> u_soa_;          // inputs in SoA, [r * stride_ + i]
   std::vector<double> u_scalar_;       // inputs of scalar vehicles, [i * kMaxRotors + r]
   std::vector<int> diverged_now_;      // per worker
+  const EachStep* each_ = nullptr;     // during stepEach: its arguments
+  std::vector<double> each_soa_;       // stepEach's per-vehicle values in SoA (kernel.hpp: EachSoa)
   // Persistent workers (threads - 1): step() hands them items and waits.
   std::vector<std::thread> workers_;
   std::mutex mu_;

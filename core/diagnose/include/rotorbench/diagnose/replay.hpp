@@ -52,6 +52,9 @@ struct OutputErrorOptions {
   Drive drive = Drive::MeasuredSpeeds;
   double time_offset_s = 0.0;     ///< drive (speeds or inputs) taken at t - time_offset_s [s]
   double max_body_rate_rad_s = 200.0;  ///< |omega_B| beyond this cuts a window off (as RunOptions)
+  /// The windows are the vehicles of one batch (core/batch), stepped together; false: every
+  /// window through the scalar engine (the same bits: for checks and timing).
+  bool vectorise = true;
 };
 
 /// What a replay did: its short report.
@@ -62,6 +65,7 @@ struct ReplayReport {
   int windows_run = 0;              ///< output error: windows integrated
   int windows_diverged = 0;         ///< cut off at a non-finite state, |omega| or rotor speed over its limit
   int windows_skipped = 0;          ///< anchor row not finite (e.g. a NaN cell): not run
+  int windows_vectorised = 0;       ///< windows stepped by the batch's vectorised kernel (the rest: scalar)
   std::vector<double> diverged_at_s;  ///< log time of each cut
   std::string summary() const;      ///< one line for the terminal
 };

@@ -137,4 +137,22 @@ void dopri5Advance(F&& f, Vec& x, double span, const Dopri5Options& o, Dopri5Sta
 void integrate(IntegratorKind kind, const Model& model, State* x, const Input& u, double dt,
                Dopri5Stats* dp_stats = nullptr, const Dopri5Options& dp_opts = {});
 
+/// Rotor speeds imposed from a measurement: the straight line through (t_a, w_a) and
+/// (t_a + span, w_b), read at t - offset, with the input u = w + tau dw/dt, under which a
+/// first-order motor of lag tau (both ways) has exactly the line's acceleration. How a replay
+/// drives the airframe with logged rotor speeds, the motor model playing no part.
+struct SpeedLine {
+  RotorArray w_a = RotorArray::Zero(), w_b = RotorArray::Zero();  ///< [rad/s]
+  double t_a_s = 0.0, span_s = 1.0, offset_s = 0.0, tau_s = 1.0;
+};
+
+/// The line's speeds at time t written into x->w() (rotors 0..n_rotors-1) and their inputs into u.
+void imposeSpeeds(const SpeedLine& line, int n_rotors, double t, State* x, Input* u);
+
+/// One RK4 step (thesis 000 eqs. 3.3-3.9) of size h from time t with the rotor speeds of every
+/// stage imposed at the stage's own time, and at t + h after it; q_WB renormalised. The rotor
+/// acceleration is the line's slope at every stage, so the rotor-acceleration torque integrates
+/// to J_r dw exactly.
+void rk4StepImposedSpeeds(const Model& model, const SpeedLine& line, State* x, double t, double h);
+
 }  // namespace rb
