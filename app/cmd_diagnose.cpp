@@ -175,6 +175,7 @@ void addDiagnoseCommands(CLI::App& app) {
   g.validate->add_option("--duration", g.v.duration_s, "seconds per flight")->capture_default_str();
   g.validate->add_option("--write-logs", g.v.write_logs, "write each case's flights into this folder (Log CSV v1)");
   g.validate->add_flag("--sensitivity", g.v_sensitivity, "rerun the tuning set with each threshold x0.5 and x1.5");
+  g.validate->add_flag("--verbose", g.v.verbose, "list every candidate's verdict per case");
   g.validate->add_option("--real", g.v_real,
                          "instead: the real flights under this data folder, trained on one flight and held out on another "
                          "of the same campaign (a Markdown table)");

@@ -1,6 +1,8 @@
 // The diagnosis's validation on the independent truth generator (verify/independent_bench.hpp).
 #include "rotorbench/verify/independent_bench.hpp"
 
+#include "rotorbench/diagnose/report.hpp"
+
 #include <algorithm>
 #include <cctype>
 #include <chrono>
@@ -166,6 +168,7 @@ IndependentCaseResult runCase(const IndependentCase& c, const IndependentOptions
     for (const auto& [group, name] : r.findings) res.findings.push_back(group + ": " + name);
     res.dominant = r.dominantName();
     res.correct = strictlyRight(c, r);
+    if (o.verbose) res.details = diag::rankedCandidatesText(r.ranked, "    ");
     for (const diag::CandidateResult& cr : r.ranked)
       if (cr.name == (r.top_effect.empty() ? r.motor_effect : r.top_effect)) res.closed_pct = cr.heldout_closed_pct;
     if (res.correct && !c.expected.empty() && c.expected != "unexplained") res.shrink_pct = shrinkOf(r, c.expected);
@@ -298,6 +301,7 @@ IndependentResult runIndependentBench(const IndependentOptions& o) {
       o.progress(c.id + ": expected " + (c.expected.empty() ? "(none)" : c.expected) + ", named " + named +
                  (r.motor_effect.empty() ? "" : " + motor " + r.motor_effect) +
                  (r.error.empty() ? (r.correct ? " (ok)" : " (WRONG)") : " (ERROR: " + r.error + ")"));
+      for (const std::string& line : r.details) o.progress(line);
     }
     out.cases.push_back(std::move(r));
   }

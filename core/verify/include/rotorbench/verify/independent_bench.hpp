@@ -53,6 +53,7 @@ struct IndependentOptions {
   std::vector<std::string> only;                  ///< run only the cases whose id contains one of these
   double duration_s = 20.0;                       ///< per flight (one trains, one is held out)
   std::string write_logs;                         ///< if set, a folder for each case's logs (Log CSV v1)
+  bool verbose = false;                           ///< progress also lists every candidate's verdict per case
   diag::DiagnoseOptions diagnose;                 ///< the diagnosis's options (thresholds under study)
   std::function<void(const std::string&)> progress;
 };
@@ -68,6 +69,7 @@ struct IndependentCaseResult {
   std::string dominant;
   std::string error;               ///< a flight or diagnosis that failed (counted wrong)
   double seconds = 0.0;            ///< the diagnosis alone
+  std::vector<std::string> details;  ///< with IndependentOptions::verbose: every candidate's verdict, one per line
 };
 
 /// Per set: the targets' numbers.
