@@ -88,19 +88,14 @@ BatchSim::~BatchSim() {
 }
 
 std::string BatchSim::init(const std::vector<Vehicle>& vehicles, const BatchOptions& o) {
-  const auto at = [](const void* ctx, int i) -> const Vehicle& {
-    return (*static_cast<const std::vector<Vehicle>*>(ctx))[static_cast<std::size_t>(i)];
-  };
-  return initModels(static_cast<int>(vehicles.size()), at, &vehicles, false, o);
+  return initModels(vehicles.data(), static_cast<int>(vehicles.size()), false, o);
 }
 
 std::string BatchSim::init(const Vehicle& vehicle, int copies, const BatchOptions& o) {
-  const auto at = [](const void* ctx, int) -> const Vehicle& { return *static_cast<const Vehicle*>(ctx); };
-  return initModels(copies, at, &vehicle, true, o);
+  return initModels(&vehicle, copies, true, o);
 }
 
-std::string BatchSim::initModels(int n, const Vehicle& (*vehicle)(const void*, int), const void* ctx, bool copies,
-                                 const BatchOptions& o) {
+std::string BatchSim::initModels(const Vehicle* vehicles, int n, bool copies, const BatchOptions& o) {
   if (!workers_.empty() || n_ > 0) return "BatchSim::init: already initialised";
   if (n <= 0) return "a batch needs at least one vehicle";
   if (!(o.dt_s > 0.0) || !std::isfinite(o.dt_s)) return "dt must be positive and finite";
@@ -130,7 +125,7 @@ std::string BatchSim::initModels(int n, const Vehicle& (*vehicle)(const void*, i
       setStateOf(i, stateOf(0));
       continue;
     }
-    const Vehicle& v = vehicle(ctx, i);
+    const Vehicle& v = vehicles[i];  // i = 0 only for copies
     const auto fail = [&](const std::string& why) {
       n_ = 0;
       return "vehicle " + std::to_string(i) + " (" + v.name + "): " + why;

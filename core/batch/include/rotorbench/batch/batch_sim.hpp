@@ -131,8 +131,8 @@ class BatchSim {
   struct Block;  // one vectorised block's constants (batch/src/kernel.hpp)
 
  private:
-  std::string initModels(int n, const Vehicle& (*vehicle)(const void*, int), const void* ctx, bool copies,
-                         const BatchOptions& o);
+  // vehicles[0 .. n) or, with copies, n copies of vehicles[0].
+  std::string initModels(const Vehicle* vehicles, int n, bool copies, const BatchOptions& o);
   int dispatch(long n_steps);
   void runItems(int worker, long n_steps);
   void stepScalar(int worker, int i, long n_steps);
